@@ -1,0 +1,73 @@
+"""What the robot and teleoperator classes need from an arm, and nothing more.
+
+Frames and units: every pose, twist and wrench is in the robot base frame at the TCP.
+Pose (x, y, z, rx, ry, rz): m and rotation vector (rad). Twist: m/s and rad/s. Wrench: N and Nm, the wrench
+the tool applies to its environment (UR force-mode convention), so pressing down on a table reads fz < 0.
+"""
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass
+class ForceModeSettings:
+    """UR force-mode parameters (URScript force_mode, force_mode_set_damping, force_mode_set_gain_scaling)."""
+
+    # Max TCP speed on compliant axes: vx, vy, vz (m/s), wx, wy, wz (rad/s). Force mode never exceeds these.
+    speed_limits: tuple[float, float, float, float, float, float] = (0.1, 0.1, 0.1, 0.5, 0.5, 0.5)
+    # force_mode_set_damping in [0, 1]: 0 keeps its speed, 1 stops at once. ur_rtde's own script sets 0.025.
+    damping: float = 0.025
+    # force_mode_set_gain_scaling in [0, 2]; above 1 can be unstable against hard surfaces. ur_rtde sets 0.5.
+    gain_scaling: float = 0.5
+
+    def __post_init__(self) -> None:
+        if len(self.speed_limits) != 6 or min(self.speed_limits) <= 0.0:
+            raise ValueError(f"speed_limits needs 6 positive values (m/s, rad/s), got {self.speed_limits}")
+        if not 0.0 <= self.damping <= 1.0:
+            raise ValueError(f"force-mode damping must lie in [0, 1], got {self.damping}")
+        if not 0.0 < self.gain_scaling <= 2.0:
+            raise ValueError(f"force-mode gain scaling must lie in (0, 2], got {self.gain_scaling}")
+
+
+@dataclass
+class ArmState:
+    """One synchronous reading of an arm, base frame at the TCP."""
+
+    time_s: float
+    tcp_pose: np.ndarray  # (6,) m, rad (rotation vector)
+    tcp_twist: np.ndarray  # (6,) m/s, rad/s
+    tcp_wrench: np.ndarray  # (6,) N, Nm; payload-compensated F/T, the wrench the tool applies to the environment
+    gripper_pos: float  # 0 open .. 1 closed
+    commanded_wrench: np.ndarray = field(default_factory=lambda: np.zeros(6))  # (6,) last wrench sent to force mode
+    watchdog_tripped: bool = False
+
+
+@runtime_checkable
+class ForceModeArm(Protocol):
+    """A UR5e-like arm: force mode for the follower, pose servoing for the leader."""
+
+    @property
+    def is_connected(self) -> bool: ...
+
+    def connect(self) -> None:
+        """Open the connection and, for a follower, enter force mode holding zero wrench."""
+
+    def read_state(self) -> ArmState:
+        """The latest state."""
+
+    def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
+        """Set the target wrench (6,) held until the next call; returns the target accepted.
+
+        Raises `InvalidWrenchError` on malformed or non-finite input and then holds zero wrench.
+        """
+
+    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
+        """Track a TCP pose (6,) (the leader mirroring the follower)."""
+
+    def stop(self) -> None:
+        """Leave force mode / servoing and bring the arm to rest."""
+
+    def disconnect(self) -> None:
+        """`stop()` and close the connection."""

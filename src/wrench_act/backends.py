@@ -1,0 +1,78 @@
+"""Builds the arm backend a robot or teleoperator config asks for; the device classes hold no backend code."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
+from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.safety import SafetyLimits
+from wrench_act.sim.config_twin import TwinConfig, TwinPhysics
+
+BACKENDS = ("twin", "ur_rtde")
+
+
+class TwinCamera:
+    """A scene camera of the follower twin, read like a LeRobot camera (RGB uint8, H x W x 3)."""
+
+    def __init__(self, arm: "ForceModeArm", name: str) -> None:
+        self._arm, self.name = arm, name
+
+    def read(self) -> np.ndarray:
+        return self._arm.twin.render(self.name)
+
+
+@dataclass
+class FollowerBackendSpec:
+    """Everything a follower backend needs, gathered from the robot or env config."""
+
+    backend: str
+    task: str
+    seed: int
+    camera_height: int
+    camera_width: int
+    twin_id: str
+    force_mode: ForceModeSettings
+    safety: SafetyLimits
+    wrench_law: WrenchLawGains
+    twin_physics: TwinPhysics
+    robot_ip: str = ""
+
+
+def check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown arm backend {backend!r}; available: {list(BACKENDS)}")
+
+
+def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict[str, TwinCamera]]:
+    """The follower arm and its cameras (name -> camera with `read()`)."""
+    check_backend(spec.backend)
+    if spec.backend == "ur_rtde":
+        raise NotImplementedError(
+            "the ur_rtde follower driver is not built yet; use backend='twin' (the MuJoCo twin) until it lands"
+        )
+    from wrench_act.features import CAMERA_NAMES
+    from wrench_act.sim.follower_arm import TwinFollowerArm
+
+    twin_config = TwinConfig(
+        task=spec.task,
+        seed=spec.seed,
+        image_height=spec.camera_height,
+        image_width=spec.camera_width,
+        force_mode=spec.force_mode,
+        physics=spec.twin_physics,
+    )
+    arm = TwinFollowerArm(twin_config, spec.safety, spec.wrench_law, twin_id=spec.twin_id)
+    return arm, {name: TwinCamera(arm, name) for name in CAMERA_NAMES}
+
+
+def make_leader_backend(backend: str, task: str, twin_id: str, seed: int, follower_ip: str = "") -> ForceModeArm:
+    """The leader arm: the twin's scripted person, or (later) the real leader UR5e with its Axia80 handle."""
+    check_backend(backend)
+    if backend == "ur_rtde":
+        raise NotImplementedError(
+            "the ur_rtde leader driver is not built yet; use backend='twin' (the MuJoCo twin) until it lands"
+        )
+    from wrench_act.sim.leader_arm import TwinLeaderArm
+
+    return TwinLeaderArm(task, twin_id=twin_id, seed=seed)

@@ -1,0 +1,1 @@
+"""Control laws shared by the twin and the real arm."""

@@ -1,0 +1,24 @@
+"""One error hierarchy for wrench_act: every failure a user can act on has a named type."""
+
+
+class WrenchActError(Exception):
+    """Base class of every error raised by wrench_act."""
+
+
+class InvalidWrenchError(WrenchActError, ValueError):
+    """A commanded wrench is malformed: wrong shape, missing keys or non-finite values.
+
+    Raised before anything reaches the arm; the arm is left commanding zero wrench.
+    """
+
+
+class SafetyFaultError(WrenchActError, RuntimeError):
+    """The safety layer stopped the arm (speed or force far beyond limits, or a dead controller)."""
+
+
+class ArmNotConnectedError(WrenchActError, ConnectionError):
+    """An arm backend was used before `connect()` or after `disconnect()`."""
+
+
+class TwinNotFoundError(WrenchActError, LookupError):
+    """A leader looked for a follower twin that no follower has started in this process."""

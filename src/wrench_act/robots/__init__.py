@@ -1,0 +1,1 @@
+"""LeRobot robots provided by wrench_act."""

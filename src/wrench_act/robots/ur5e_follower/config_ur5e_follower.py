@@ -1,0 +1,38 @@
+"""Configuration of the `ur5e_follower` robot: a UR5e in force mode whose action is the TCP wrench."""
+
+from dataclasses import dataclass, field
+
+from lerobot.robots.config import RobotConfig
+
+from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.safety import SafetyLimits
+from wrench_act.sim.config_twin import TwinPhysics
+
+
+@RobotConfig.register_subclass("ur5e_follower")
+@dataclass
+class UR5eFollowerConfig(RobotConfig):
+    """The follower UR5e. The default backend is the MuJoCo twin: `--robot.type=ur5e_follower` moves no hardware."""
+
+    # "twin" (MuJoCo) or "ur_rtde" (the real arm).
+    backend: str = "twin"
+    # Real arm only: controller IP.
+    robot_ip: str = "192.168.1.102"
+    # Twin only: the task scene, the first episode's seed and the pairing name a twin leader looks up.
+    task: str = "peg_insertion"
+    seed: int = 0
+    twin_id: str = "default"
+    # Camera images (pixels) for `top`, `side` and `wrist`.
+    camera_height: int = 240
+    camera_width: int = 320
+    force_mode: ForceModeSettings = field(default_factory=ForceModeSettings)
+    safety: SafetyLimits = field(default_factory=SafetyLimits)
+    wrench_law: WrenchLawGains = field(default_factory=WrenchLawGains)
+    twin_physics: TwinPhysics = field(default_factory=TwinPhysics)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        from wrench_act.backends import check_backend
+
+        check_backend(self.backend)

@@ -1,0 +1,124 @@
+"""`ur5e_follower`: observations are TCP pose, twist, F/T wrench, gripper and three cameras; the action is a wrench."""
+
+import logging
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from lerobot.robots.robot import Robot
+from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
+
+from wrench_act.backends import FollowerBackendSpec, make_follower_backend
+from wrench_act.errors import InvalidWrenchError
+from wrench_act.features import (
+    FT_NAMES,
+    GRIPPER_NAME,
+    POSE_NAMES,
+    TWIST_NAMES,
+    WRENCH_NAMES,
+    camera_features,
+    state_features,
+    wrench_action_features,
+)
+from wrench_act.robots.ur5e_follower.config_ur5e_follower import UR5eFollowerConfig
+
+logger = logging.getLogger(__name__)
+
+
+class UR5eFollower(Robot):
+    """A UR5e follower in force mode. `send_action` returns the wrench target accepted by the safety layer."""
+
+    config_class = UR5eFollowerConfig
+    name = "ur5e_follower"
+
+    def __init__(self, config: UR5eFollowerConfig) -> None:
+        super().__init__(config)
+        self.config = config
+        self.arm = None
+        self.cameras: dict[str, Any] = {}
+
+    @cached_property
+    def observation_features(self) -> dict[str, type | tuple]:
+        return {**state_features(), **camera_features(self.config.camera_height, self.config.camera_width)}
+
+    @cached_property
+    def action_features(self) -> dict[str, type]:
+        return wrench_action_features()
+
+    @property
+    def is_connected(self) -> bool:
+        return self.arm is not None and self.arm.is_connected
+
+    @property
+    def is_calibrated(self) -> bool:
+        return True
+
+    def connect(self, calibrate: bool = True) -> None:
+        if self.is_connected:
+            raise DeviceAlreadyConnectedError(f"{self} is already connected")
+        c = self.config
+        spec = FollowerBackendSpec(
+            backend=c.backend,
+            task=c.task,
+            seed=c.seed,
+            camera_height=c.camera_height,
+            camera_width=c.camera_width,
+            twin_id=c.twin_id,
+            force_mode=c.force_mode,
+            safety=c.safety,
+            wrench_law=c.wrench_law,
+            twin_physics=c.twin_physics,
+            robot_ip=c.robot_ip,
+        )
+        self.arm, self.cameras = make_follower_backend(spec)
+        self.arm.connect()
+        logger.info("%s connected (backend=%s, task=%s)", self, c.backend, c.task)
+
+    def calibrate(self) -> None:
+        """Nothing to calibrate: the UR5e reports calibrated kinematics; F/T tare happens on entering force mode."""
+
+    def configure(self) -> None:
+        """Force-mode settings are applied on connect."""
+
+    def _require(self):
+        if not self.is_connected:
+            raise DeviceNotConnectedError(f"{self} is not connected. Run `.connect()` first.")
+        return self.arm
+
+    def get_observation(self) -> dict[str, Any]:
+        arm = self._require()
+        state = arm.read_state()
+        obs: dict[str, Any] = {}
+        for names, values in ((POSE_NAMES, state.tcp_pose), (TWIST_NAMES, state.tcp_twist), (FT_NAMES, state.tcp_wrench)):
+            obs.update({name: float(v) for name, v in zip(names, values, strict=True)})
+        obs[GRIPPER_NAME] = float(state.gripper_pos)
+        for name, camera in self.cameras.items():
+            obs[name] = camera.read()
+        return obs
+
+    def send_action(self, action: dict[str, Any]) -> dict[str, Any]:
+        """Hold `action`'s wrench (N, Nm, base frame at the TCP) until the next call; returns what was accepted."""
+        arm = self._require()
+        missing = [name for name in (*WRENCH_NAMES, GRIPPER_NAME) if name not in action]
+        if missing:
+            arm.command_wrench(np.zeros(6), float(arm.read_state().gripper_pos))
+            raise InvalidWrenchError(f"action lacks {missing}; expected keys {list(self.action_features)}; holding zero wrench")
+        wrench = np.array([float(action[name]) for name in WRENCH_NAMES])
+        gripper = float(action[GRIPPER_NAME])
+        if not np.isfinite(gripper):
+            arm.command_wrench(np.zeros(6), float(arm.read_state().gripper_pos))
+            raise InvalidWrenchError(f"non-finite gripper command {gripper}; holding zero wrench")
+        accepted = arm.command_wrench(wrench, float(np.clip(gripper, 0.0, 1.0)))
+        sent = {name: float(v) for name, v in zip(WRENCH_NAMES, accepted, strict=True)}
+        sent[GRIPPER_NAME] = float(np.clip(gripper, 0.0, 1.0))
+        return sent
+
+    def disconnect(self) -> None:
+        if self.arm is None:
+            raise DeviceNotConnectedError(f"{self} is not connected.")
+        try:
+            self.arm.disconnect()
+        finally:
+            self.arm = None
+            self.cameras = {}
+            logger.info("%s disconnected, force mode stopped", self)

@@ -1,0 +1,121 @@
+"""The one safety layer every commanded wrench passes through, on the twin and on the real arm.
+
+All vectors are in the robot base frame at the TCP: force (N), torque (Nm), position (m), twist (m/s, rad/s).
+The layer runs inside the 500 Hz force-mode loop, on the wrench about to be sent to force mode:
+
+1. `check_wrench` rejects malformed or non-finite input with `InvalidWrenchError` (the caller then holds zero).
+2. `is_stale` is the watchdog: a target older than the timeout is replaced by zero wrench, and the damping of
+   the wrench law and of force mode bring the arm to rest.
+3. `filter` applies, in order: per-axis limits, norm limits, the workspace box (outward push removed, a virtual wall pushes back) and
+   the TCP speed limit (no push along the velocity beyond the limit).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wrench_act.errors import InvalidWrenchError
+
+
+@dataclass
+class SafetyLimits:
+    """Limits enforced on every commanded wrench. Defaults suit peg-in-hole work with a 1 kg gripper."""
+
+    # Per-axis magnitude limits (N, Nm): the wrench is clipped axis by axis.
+    max_force_n: tuple[float, float, float] = (30.0, 30.0, 40.0)
+    max_torque_nm: tuple[float, float, float] = (3.0, 3.0, 3.0)
+    # Norm limits (N, Nm): after clipping, force and torque are scaled down to these norms.
+    max_force_norm_n: float = 45.0
+    max_torque_norm_nm: float = 4.0
+    # Measured TCP speed beyond which no wrench may push further along the velocity (m/s, rad/s).
+    max_tcp_speed_m_s: float = 0.25
+    max_tcp_angular_speed_rad_s: float = 1.0
+    # Workspace box for the TCP position in the base frame (m).
+    workspace_min_m: tuple[float, float, float] = (0.20, -0.35, 0.0)
+    workspace_max_m: tuple[float, float, float] = (0.75, 0.35, 0.55)
+    # Stiffness of the virtual wall that pushes the TCP back into the box (N/m).
+    workspace_wall_stiffness_n_m: float = 400.0
+    # A target wrench older than this is stale: the layer commands zero wrench (s). 5 periods at 50 Hz.
+    watchdog_timeout_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("max_force_n", "max_torque_nm"):
+            values = getattr(self, name)
+            if len(values) != 3 or min(values) <= 0.0:
+                raise ValueError(f"SafetyLimits.{name} needs 3 positive values, got {values}")
+        lo, hi = np.asarray(self.workspace_min_m), np.asarray(self.workspace_max_m)
+        if lo.shape != (3,) or hi.shape != (3,) or np.any(lo >= hi):
+            raise ValueError(f"workspace_min_m {self.workspace_min_m} must be below workspace_max_m {self.workspace_max_m}")
+        if self.watchdog_timeout_s <= 0.0:
+            raise ValueError(f"watchdog_timeout_s must be positive, got {self.watchdog_timeout_s}")
+
+
+@dataclass
+class SafetyReport:
+    """What the layer did to the last wrench; logged by the robot and recorded where useful."""
+
+    watchdog_tripped: bool = False
+    clipped: bool = False
+    outside_workspace: bool = False
+    over_speed: bool = False
+
+
+def check_wrench(wrench: np.ndarray) -> np.ndarray:
+    """Return `wrench` as a (6,) float array, or raise `InvalidWrenchError` naming the bad values."""
+    arr = np.asarray(wrench, dtype=float)
+    if arr.shape != (6,):
+        raise InvalidWrenchError(f"a wrench has 6 values (fx, fy, fz in N; tx, ty, tz in Nm), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = [name for name, v in zip(("fx", "fy", "fz", "tx", "ty", "tz"), arr, strict=True) if not np.isfinite(v)]
+        raise InvalidWrenchError(f"non-finite wrench components {bad}: {arr.tolist()}; holding zero wrench")
+    return arr
+
+
+@dataclass
+class WrenchSafetyLayer:
+    """Stateless filter from a requested wrench to a safe one, given the measured TCP state."""
+
+    limits: SafetyLimits = field(default_factory=SafetyLimits)
+
+    def is_stale(self, command_age_s: float) -> bool:
+        """Watchdog: a target older than `watchdog_timeout_s` must be replaced by zero wrench."""
+        return command_age_s > self.limits.watchdog_timeout_s
+
+    def filter(
+        self,
+        wrench: np.ndarray,
+        tcp_position_m: np.ndarray,
+        tcp_twist: np.ndarray,
+    ) -> tuple[np.ndarray, SafetyReport]:
+        """Safe version of `wrench` (6,), base frame at the TCP, and a report of what was changed."""
+        lim = self.limits
+        report = SafetyReport()
+        out = np.array(wrench, dtype=float)
+
+        bound = np.concatenate([lim.max_force_n, lim.max_torque_nm])
+        clipped = np.clip(out, -bound, bound)
+        report.clipped = bool(np.any(clipped != out))
+        out = clipped
+        for sl, max_norm in ((slice(0, 3), lim.max_force_norm_n), (slice(3, 6), lim.max_torque_norm_nm)):
+            norm = float(np.linalg.norm(out[sl]))
+            if norm > max_norm:
+                out[sl] *= max_norm / norm
+                report.clipped = True
+
+        lo, hi = np.asarray(lim.workspace_min_m), np.asarray(lim.workspace_max_m)
+        below, above = tcp_position_m < lo, tcp_position_m > hi
+        if np.any(below | above):
+            report.outside_workspace = True
+            out[:3][below] = np.maximum(out[:3][below], 0.0) + lim.workspace_wall_stiffness_n_m * (lo - tcp_position_m)[below]
+            out[:3][above] = np.minimum(out[:3][above], 0.0) - lim.workspace_wall_stiffness_n_m * (tcp_position_m - hi)[above]
+
+        for sl, max_speed in ((slice(0, 3), lim.max_tcp_speed_m_s), (slice(3, 6), lim.max_tcp_angular_speed_rad_s)):
+            velocity = tcp_twist[sl]
+            speed = float(np.linalg.norm(velocity))
+            if speed > max_speed:
+                report.over_speed = True
+                direction = velocity / speed
+                push = float(np.dot(out[sl], direction))
+                if push > 0.0:
+                    out[sl] -= push * direction
+        return out, report

@@ -1,0 +1,1 @@
+"""MuJoCo digital twin of the bilateral UR5e setup."""

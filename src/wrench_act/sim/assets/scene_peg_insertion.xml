@@ -1,0 +1,85 @@
+<!--
+  Peg-in-hole scene for the UR5e twin.  World frame = robot base frame (DH frame 0), table top at z = 0.
+
+  hole_block: fixed body (no joint); the Python side moves it per episode by writing model.body_pos.
+    Nominal (0.45, 0, 0).  0.08 x 0.08 x 0.03 m block of 4 box walls around a 0.021 m square through-hole
+    (1 mm total clearance around the 0.020 m square peg), plus a floor plate under the hole whose top face
+    is the hole bottom (z = 0 in the block frame, flush with the table).
+  peg: 0.020 x 0.020 x 0.060 m box, 0.05 kg, free joint.  The active weld peg_grasp stands for the
+    operator-held grasp: the peg frame has the tool's axes, its centre 0.175 m from the flange along tool z,
+    so peg_tip (the +z face, the lower face when the tool points down) is 0.04 m beyond the tcp site.
+    The peg does not collide with the fingers (contype 8 / conaffinity 1; set the peg geom's conaffinity to 5
+    to enable finger contacts); it collides with the table and the hole block.
+-->
+<mujoco model="ur5e_peg_insertion">
+  <include file="ur5e_gripper.xml"/>
+
+  <statistic center="0.35 0 0.2" extent="1.0"/>
+
+  <visual>
+    <headlight diffuse="0.5 0.5 0.5" ambient="0.35 0.35 0.35" specular="0 0 0"/>
+    <quality shadowsize="0"/>
+    <global offwidth="640" offheight="480" azimuth="150" elevation="-25"/>
+  </visual>
+
+  <default>
+    <default class="env">
+      <geom contype="1" conaffinity="15" condim="3" friction="0.6 0.005 0.0001"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture name="table_tex" type="2d" builtin="checker" rgb1="0.55 0.45 0.35" rgb2="0.5 0.4 0.3" width="256" height="256"/>
+    <material name="table" texture="table_tex" texrepeat="8 8" reflectance="0"/>
+    <material name="hole_block" rgba="0.25 0.45 0.7 1"/>
+    <material name="peg" rgba="0.85 0.2 0.2 1"/>
+  </asset>
+
+  <worldbody>
+    <light name="sun" pos="0.3 0 1.5" dir="0 0 -1" directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
+
+    <geom name="table" class="env" type="box" pos="0.3 0 -0.025" size="0.8 0.8 0.025" material="table"/>
+
+    <!-- Above the workspace, looking down (tilted 21 deg back towards the robot so the gripper does not hide the hole). -->
+    <camera name="top" pos="0.8 0 0.9" xyaxes="0 1 0 -0.9320390859672263 0 0.3624596445427491" fovy="50"/>
+    <!-- From the -y side, slightly above the hole block, looking at (0.45, 0, 0.07): hole block and peg in view. -->
+    <camera name="side" pos="0.45 -0.42 0.16" xyaxes="1 0 0 0 0.20952908873087348 0.9778024140774095" fovy="50"/>
+
+    <body name="hole_block" pos="0.45 0 0">
+      <geom name="hole_wall_px" class="env" type="box" pos="0.02525 0 0.015" size="0.01475 0.04 0.015" material="hole_block"/>
+      <geom name="hole_wall_nx" class="env" type="box" pos="-0.02525 0 0.015" size="0.01475 0.04 0.015" material="hole_block"/>
+      <geom name="hole_wall_py" class="env" type="box" pos="0 0.02525 0.015" size="0.0105 0.01475 0.015" material="hole_block"/>
+      <geom name="hole_wall_ny" class="env" type="box" pos="0 -0.02525 0.015" size="0.0105 0.01475 0.015" material="hole_block"/>
+      <geom name="hole_floor" class="env" type="box" pos="0 0 -0.0025" size="0.04 0.04 0.0025" material="hole_block"/>
+      <site name="hole_bottom" pos="0 0 0" size="0.003" rgba="1 1 0 1" group="4"/>
+      <site name="hole_top" pos="0 0 0.03" size="0.003" rgba="1 1 0 1" group="4"/>
+    </body>
+
+    <body name="peg" pos="0.45 0 0.14" quat="0 -0.7071067811865476 0.7071067811865476 0">
+      <freejoint name="peg_free"/>
+      <geom name="peg" type="box" size="0.01 0.01 0.03" mass="0.05" contype="8" conaffinity="1" condim="3" priority="1"
+            solref="0.004 1" solimp="0.95 0.99 0.001"
+            friction="0.4 0.005 0.0001" material="peg"/>
+      <site name="peg_tip" pos="0 0 0.03" size="0.003" rgba="1 0 1 1" group="4"/>
+    </body>
+  </worldbody>
+
+  <equality>
+    <!-- Operator-held grasp: peg pose relative to gripper_base (pos, quat). -->
+    <weld name="peg_grasp" body1="gripper_base" body2="peg" relpose="0 0 0.175 1 0 0 0"
+          solref="0.004 1" solimp="0.99 0.999 0.001"/>
+  </equality>
+
+  <keyframe>
+    <!--
+      home: elbow-up "pointing down" pose, tool z = world -z, tool x = world -y (fingers close along world y),
+      tcp at (0.45, 0, 0.15) m, solved numerically (DLS IK on this model).  Fingers closed on the peg
+      (pad faces at +-0.010 m = q 0.025), peg placed where the weld holds it (centre at z 0.14, tip at 0.11).
+    -->
+    <key name="home"
+         qpos="2.8408577336 -1.6230860251 2.0779781442 -2.0256884459 -1.5707963268 -0.3007349200
+               0.025 0.025
+               0.45 0 0.14 0 -0.7071067811865476 0.7071067811865476 0"
+         ctrl="2.8408577336 -1.6230860251 2.0779781442 -2.0256884459 -1.5707963268 -0.3007349200 0.025"/>
+  </keyframe>
+</mujoco>

@@ -1,0 +1,53 @@
+"""Data-only configuration of the MuJoCo twin."""
+
+from dataclasses import dataclass, field
+
+from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.sim.force_mode_controller import AdmittanceParams
+
+
+@dataclass
+class TwinPhysics:
+    """Simulation internals a user rarely touches."""
+
+    # Policy / teleoperation period (s): in lockstep each command is held for this long (50 Hz).
+    control_period_s: float = 0.02
+    # Force-mode inner loop period (s); one physics step per cycle, 500 Hz as on the UR5e.
+    inner_period_s: float = 0.002
+    # Joint position servo gains (Nm/rad, Nms/rad) for the six arm joints: the UR5e's stiff joint control.
+    servo_kp: tuple[float, ...] = (30000.0, 30000.0, 15000.0, 3000.0, 3000.0, 3000.0)
+    servo_kv: tuple[float, ...] = (800.0, 800.0, 400.0, 60.0, 60.0, 60.0)
+    admittance: AdmittanceParams = field(default_factory=AdmittanceParams)
+    # Standard deviation of the F/T sensor noise (N, Nm); the Axia80 resolves about 0.03 N.
+    ft_noise_force_n: float = 0.05
+    ft_noise_torque_nm: float = 0.002
+    # Wall-clock pause in the command stream (s) after which the scripted world resets the scene, as a person
+    # does while lerobot-record saves an episode. Only the twin does this.
+    scene_reset_gap_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        ratio = self.control_period_s / self.inner_period_s
+        if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+            raise ValueError(
+                f"control_period_s ({self.control_period_s}) must be a whole multiple of inner_period_s ({self.inner_period_s})"
+            )
+        if len(self.servo_kp) != 6 or len(self.servo_kv) != 6:
+            raise ValueError("servo_kp and servo_kv need one gain per arm joint (6)")
+
+
+@dataclass
+class TwinConfig:
+    """What the twin simulates: task, physics, emulated controller and cameras."""
+
+    task: str = "peg_insertion"
+    # Seed of the first episode; episode k uses seed + k.
+    seed: int = 0
+    # Camera images (pixels).
+    image_height: int = 240
+    image_width: int = 320
+    force_mode: ForceModeSettings = field(default_factory=ForceModeSettings)
+    physics: TwinPhysics = field(default_factory=TwinPhysics)
+
+    def __post_init__(self) -> None:
+        if self.image_height < 16 or self.image_width < 16:
+            raise ValueError(f"camera images must be at least 16x16 pixels, got {self.image_height}x{self.image_width}")

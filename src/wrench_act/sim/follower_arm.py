@@ -1,0 +1,115 @@
+"""The twin as a `ForceModeArm`: force mode on the simulated follower UR5e.
+
+Lockstep clock: each `command_wrench` holds the new target for one control period (10 force-mode cycles at
+500 Hz) and advances the simulation by that much, so a 50 Hz caller sees simulated time advance 20 ms per call.
+"""
+
+import time
+
+import numpy as np
+
+from wrench_act.arm.interface import ArmState
+from wrench_act.control.command_loop import WrenchCommandLoop
+from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.errors import ArmNotConnectedError
+from wrench_act.safety import SafetyLimits
+from wrench_act.sim import registry
+from wrench_act.sim.config_twin import TwinConfig
+from wrench_act.sim.twin import Ur5eTwin
+from wrench_act.spatial import unwrap_rotvec
+
+
+class TwinFollowerArm:
+    """Simulated follower in force mode; every cycle's wrench comes from `WrenchCommandLoop.tick`."""
+
+    def __init__(
+        self,
+        config: TwinConfig,
+        limits: SafetyLimits,
+        gains: WrenchLawGains,
+        twin_id: str = "default",
+    ) -> None:
+        self.config = config
+        self.twin_id = twin_id
+        self.loop = WrenchCommandLoop(limits, gains)
+        self.twin: Ur5eTwin | None = None
+        self._cycles_per_command = round(config.physics.control_period_s / config.physics.inner_period_s)
+        self._last_command_wall_s: float | None = None
+        self._rotvec_ref: np.ndarray | None = None
+
+    @property
+    def is_connected(self) -> bool:
+        return self.twin is not None
+
+    def connect(self) -> None:
+        self.twin = Ur5eTwin(self.config)
+        self.reset_episode(self.config.seed)
+        registry.register_follower(self.twin_id, self)
+
+    def _require(self) -> Ur5eTwin:
+        if self.twin is None:
+            raise ArmNotConnectedError("the twin follower is not connected; call connect() first")
+        return self.twin
+
+    def reset_episode(self, seed: int | None = None) -> None:
+        """New episode: the scene is re-randomised and force mode re-entered at rest holding zero wrench."""
+        twin = self._require()
+        twin.reset(seed)
+        self.loop.clear()
+        self._last_command_wall_s = None
+        self._rotvec_ref = None
+
+    def read_state(self) -> ArmState:
+        twin = self._require()
+        if (
+            self._last_command_wall_s is not None
+            and time.monotonic() - self._last_command_wall_s > self.config.physics.scene_reset_gap_s
+        ):
+            # The caller paused (lerobot-record saving an episode): the scripted world resets the scene.
+            self.reset_episode(self.config.seed + twin.episode_index + 1)
+        twin.forward()
+        pose = twin.tcp_pose()
+        pose[3:] = unwrap_rotvec(pose[3:], self._rotvec_ref)
+        self._rotvec_ref = pose[3:].copy()
+        return ArmState(
+            time_s=twin.time_s,
+            tcp_pose=pose,
+            tcp_twist=twin.tcp_twist(),
+            tcp_wrench=twin.tcp_wrench(),
+            gripper_pos=twin.gripper_pos(),
+            commanded_wrench=self.loop.last_command.copy(),
+            watchdog_tripped=self.loop.last_report.watchdog_tripped,
+        )
+
+    def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
+        twin = self._require()
+        accepted = self.loop.set_target(wrench, twin.time_s)
+        twin.set_gripper(gripper_pos)
+        self.advance(self.config.physics.control_period_s)
+        self._last_command_wall_s = time.monotonic()
+        return accepted
+
+    def advance(self, duration_s: float) -> None:
+        """Let `duration_s` of simulated time pass, the force-mode loop running on whatever target is held."""
+        twin = self._require()
+        for _ in range(round(duration_s / self.config.physics.inner_period_s)):
+            twin.step(self.loop.tick)
+
+    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
+        raise NotImplementedError("the follower runs force mode; pose servoing is the leader's job")
+
+    def stop(self) -> None:
+        """Leave force mode: zero target and let the damping bring the arm to rest (as forceModeStop + stopl)."""
+        if self.twin is None:
+            return
+        self.loop.clear()
+        self.advance(0.2)
+        self.twin.force_mode.reset()
+
+    def disconnect(self) -> None:
+        if self.twin is None:
+            return
+        self.stop()
+        registry.unregister_follower(self.twin_id, self)
+        self.twin.close()
+        self.twin = None

@@ -1,0 +1,17 @@
+"""Twin tasks: a scene, its randomisation and its physical success rule, one module per task."""
+
+from wrench_act.sim.tasks.base import Task
+from wrench_act.sim.tasks.peg_insertion import PegInsertion
+
+TASKS: dict[str, type[Task]] = {"peg_insertion": PegInsertion}
+
+
+def make_task(name: str) -> Task:
+    """The task called `name`; raises ValueError listing the available ones."""
+    try:
+        return TASKS[name]()
+    except KeyError:
+        raise ValueError(f"unknown twin task {name!r}; available: {sorted(TASKS)}") from None
+
+
+__all__ = ["TASKS", "Task", "make_task"]

@@ -1,0 +1,40 @@
+"""What a twin task provides: its scene file, per-episode randomisation and its success rule."""
+
+import abc
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+ASSETS = Path(__file__).resolve().parent.parent / "assets"
+
+
+class Task(abc.ABC):
+    """A contact-rich task on the twin. Positions in the base frame (m)."""
+
+    name: str
+    scene_file: str
+    # Episode time limit (s).
+    time_limit_s: float
+    # Natural-language task description stored with every frame.
+    description: str
+
+    @property
+    def scene_path(self) -> Path:
+        return ASSETS / self.scene_file
+
+    @abc.abstractmethod
+    def bind(self, model: mujoco.MjModel) -> None:
+        """Resolve the names this task uses to ids, once."""
+
+    @abc.abstractmethod
+    def randomize(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
+        """Place the task's objects for a new episode (before mj_forward)."""
+
+    @abc.abstractmethod
+    def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        """The task's physical success rule on the current state."""
+
+    @abc.abstractmethod
+    def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
+        """Privileged goal information a scripted operator may use (what a person sees in the scene)."""

@@ -1,0 +1,68 @@
+"""Peg insertion: a square peg held in the gripper goes into a hole with at most 1 mm clearance.
+
+Success rule: the peg tip is at least `success_depth_m` below the hole entrance and within the hole's
+clearance of the hole axis (it is in the hole, not pressed beside it).
+"""
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from wrench_act.sim.tasks.base import Task
+
+# Tool orientation, in the hole frame, with the square peg's faces parallel to the hole's walls and the tool
+# pointing down into the hole (tool x along hole -y): the home keyframe's orientation.
+TOOL_IN_HOLE_FRAME = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+
+
+@dataclass
+class PegInsertionParams:
+    """Randomisation and success parameters (m)."""
+
+    # The hole block is placed uniformly within +- this of its nominal position, per episode (m).
+    hole_xy_range_m: float = 0.04
+    # Depth of the peg tip below the hole entrance that counts as inserted (m); the hole is 0.03 m deep.
+    success_depth_m: float = 0.02
+    # Lateral tolerance of the tip from the hole axis (m): half the total clearance plus solver slack.
+    lateral_tolerance_m: float = 0.002
+
+
+class PegInsertion(Task):
+    name = "peg_insertion"
+    scene_file = "scene_peg_insertion.xml"
+    time_limit_s = 15.0
+    description = "Insert the peg into the hole."
+
+    def __init__(self, params: PegInsertionParams | None = None) -> None:
+        self.params = params or PegInsertionParams()
+
+    def bind(self, model: mujoco.MjModel) -> None:
+        self._block_id = model.body("hole_block").id
+        self._hole_top_id = model.site("hole_top").id
+        self._peg_tip_id = model.site("peg_tip").id
+        self._nominal_block_pos = model.body_pos[self._block_id].copy()
+
+    def randomize(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
+        r = self.params.hole_xy_range_m
+        offset = rng.uniform(-r, r, size=2)
+        model.body_pos[self._block_id][:2] = self._nominal_block_pos[:2] + offset
+
+    def insertion_depth_m(self, data: mujoco.MjData) -> float:
+        """How far the peg tip is below the hole entrance (m); negative above it."""
+        return float(data.site_xpos[self._hole_top_id][2] - data.site_xpos[self._peg_tip_id][2])
+
+    def lateral_error_m(self, data: mujoco.MjData) -> float:
+        """Horizontal distance of the peg tip from the hole axis (m)."""
+        return float(np.linalg.norm(data.site_xpos[self._peg_tip_id][:2] - data.site_xpos[self._hole_top_id][:2]))
+
+    def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
+        p = self.params
+        return self.insertion_depth_m(data) >= p.success_depth_m and self.lateral_error_m(data) <= p.lateral_tolerance_m
+
+    def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
+        return {
+            "tool_rotation": data.site_xmat[self._hole_top_id].reshape(3, 3) @ TOOL_IN_HOLE_FRAME,
+            "hole_top": data.site_xpos[self._hole_top_id].copy(),
+            "peg_tip": data.site_xpos[self._peg_tip_id].copy(),
+        }

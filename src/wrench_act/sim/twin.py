@@ -1,0 +1,214 @@
+"""The MuJoCo world of the twin: the UR5e with gripper and F/T sensor in a task scene, stepped at 500 Hz.
+
+`Ur5eTwin` owns the model and data and knows how to measure (TCP pose, twist, payload-compensated wrench),
+how to run one force-mode cycle and how to render the cameras. It holds no policy or safety logic: the follower
+arm backend decides what wrench each cycle commands.
+"""
+
+import os
+from collections.abc import Callable
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from wrench_act.sim.config_twin import TwinConfig  # noqa: E402
+from wrench_act.sim.force_mode_controller import ForceModeController  # noqa: E402
+from wrench_act.sim.tasks import Task, make_task  # noqa: E402
+from wrench_act.spatial import matrix_to_rotvec, transport_wrench  # noqa: E402
+
+ARM_JOINTS = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
+ARM_ACTUATORS = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
+CAMERAS = ("top", "side", "wrist")
+GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
+
+
+class Ur5eTwin:
+    """One simulated follower UR5e in the scene of `config.task`."""
+
+    def __init__(self, config: TwinConfig, task: Task | None = None) -> None:
+        self.config = config
+        self.task = task or make_task(config.task)
+        self.model = mujoco.MjModel.from_xml_path(str(self.task.scene_path))
+        self.model.opt.timestep = config.physics.inner_period_s
+        self.data = mujoco.MjData(self.model)
+        self._bind()
+        self.force_mode = ForceModeController(config.force_mode, config.physics.admittance, config.physics.inner_period_s)
+        self._renderer: mujoco.Renderer | None = None
+        self._rng = np.random.default_rng(config.seed)
+        self.episode_index = -1
+        self.time_s = 0.0
+
+    def _bind(self) -> None:
+        m = self.model
+        self._joint_ids = np.array([m.joint(j).id for j in ARM_JOINTS])
+        self._qpos_adr = m.jnt_qposadr[self._joint_ids]
+        self._dof_adr = m.jnt_dofadr[self._joint_ids]
+        self._act_ids = np.array([m.actuator(a).id for a in ARM_ACTUATORS])
+        self._joint_range = m.jnt_range[self._joint_ids].copy()
+        for act, kp, kv in zip(self._act_ids, self.config.physics.servo_kp, self.config.physics.servo_kv, strict=True):
+            m.actuator_gainprm[act, 0] = kp
+            m.actuator_biasprm[act, :3] = (0.0, -kp, -kv)
+        self._kv = np.asarray(self.config.physics.servo_kv)
+        self._tcp_id = m.site("tcp").id
+        self._ft_site_id = m.site("ft_sensor").id
+        self._gripper_body_id = m.body("gripper_base").id
+        self._gripper_act_id = m.actuator("gripper").id
+        self._gripper_range = m.actuator_ctrlrange[self._gripper_act_id].copy()
+        self._finger_qpos_adr = m.jnt_qposadr[m.joint("left_finger_joint").id]
+        self._finger_range = m.jnt_range[m.joint("left_finger_joint").id].copy()
+        self._ft_force_adr = m.sensor_adr[m.sensor("ft_force").id]
+        self._ft_torque_adr = m.sensor_adr[m.sensor("ft_torque").id]
+        self._home_key_id = m.key("home").id
+        self._jacp = np.zeros((3, m.nv))
+        self._jacr = np.zeros((3, m.nv))
+        self._twist_buf = np.zeros(6)
+        self.task.bind(m)
+
+    # ----------------------------------------------------------------------------------------------- episodes
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode: home pose, objects randomised by the task, force mode re-entered at rest."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.episode_index += 1
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._home_key_id)
+        self.task.randomize(self.model, self.data, self._rng)
+        mujoco.mj_forward(self.model, self.data)
+        self.q_ref = self.data.qpos[self._qpos_adr].copy()
+        self.data.ctrl[self._act_ids] = self.q_ref
+        self._gripper_ctrl = float(self.data.ctrl[self._gripper_act_id])
+        self._calibrate_payload()
+        self.force_mode.reset()
+        self.time_s = 0.0
+
+    def _calibrate_payload(self) -> None:
+        """Payload mass (kg) and CoG in the sensor frame (m): gripper assembly plus the object held by the weld.
+
+        This is what a user enters on the pendant; force mode drifts if it is wrong.
+        """
+        m, d = self.model, self.data
+        bodies = [self._gripper_body_id] + [
+            b for b in range(m.nbody) if self._in_subtree(b, self._gripper_body_id) and b != self._gripper_body_id
+        ]
+        bodies += list(self._welded_bodies())
+        masses = np.array([m.body_mass[b] for b in bodies])
+        coms = np.array([d.xipos[b] for b in bodies])
+        self.payload_mass_kg = float(masses.sum())
+        com_world = (masses[:, None] * coms).sum(axis=0) / self.payload_mass_kg
+        r_site = d.site_xmat[self._ft_site_id].reshape(3, 3)
+        self._payload_cog_sensor = r_site.T @ (com_world - d.site_xpos[self._ft_site_id])
+
+    def _in_subtree(self, body: int, root: int) -> bool:
+        while body != 0:
+            if body == root:
+                return True
+            body = self.model.body_parentid[body]
+        return False
+
+    def _welded_bodies(self) -> set[int]:
+        """Free bodies rigidly held by an active weld to the gripper (the operator-held grasp)."""
+        m, held = self.model, set()
+        for e in range(m.neq):
+            if m.eq_type[e] == mujoco.mjtEq.mjEQ_WELD and self.data.eq_active[e]:
+                b1, b2 = m.eq_obj1id[e], m.eq_obj2id[e]
+                if b1 == self._gripper_body_id:
+                    held.add(int(b2))
+                elif b2 == self._gripper_body_id:
+                    held.add(int(b1))
+        return held
+
+    # ------------------------------------------------------------------------------------------- measurement
+    def tcp_pose_matrix(self) -> tuple[np.ndarray, np.ndarray]:
+        """TCP position (3,) m and rotation (3, 3) in the base frame."""
+        return self.data.site_xpos[self._tcp_id], self.data.site_xmat[self._tcp_id].reshape(3, 3)
+
+    def tcp_pose(self) -> np.ndarray:
+        """TCP pose (6,): position (m) and canonical rotation vector (rad), base frame."""
+        pos, rot = self.tcp_pose_matrix()
+        return np.concatenate([pos, matrix_to_rotvec(rot)])
+
+    def tcp_twist(self) -> np.ndarray:
+        """TCP twist (6,): linear (m/s) and angular (rad/s) velocity of the TCP point, base frame."""
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tcp_id, self._twist_buf, 0)
+        return np.concatenate([self._twist_buf[3:], self._twist_buf[:3]])
+
+    def tcp_wrench(self, noise: bool = True) -> np.ndarray:
+        """Payload-compensated F/T reading moved to the TCP, base frame (N, Nm): what the tool applies to the world.
+
+        The sensor measures what the flange exerts on the gripper; removing the payload's weight leaves the
+        reaction of every contact on the tool, which equals the wrench the tool applies to its environment.
+        """
+        d = self.data
+        r_site = d.site_xmat[self._ft_site_id].reshape(3, 3)
+        p_site = d.site_xpos[self._ft_site_id]
+        force = r_site @ d.sensordata[self._ft_force_adr : self._ft_force_adr + 3]
+        torque = r_site @ d.sensordata[self._ft_torque_adr : self._ft_torque_adr + 3]
+        weight = self.payload_mass_kg * GRAVITY_M_S2
+        force = force + weight
+        torque = torque + np.cross(r_site @ self._payload_cog_sensor, weight)
+        wrench = transport_wrench(np.concatenate([force, torque]), p_site, d.site_xpos[self._tcp_id])
+        if noise and (self.config.physics.ft_noise_force_n > 0.0 or self.config.physics.ft_noise_torque_nm > 0.0):
+            scale = np.array([self.config.physics.ft_noise_force_n] * 3 + [self.config.physics.ft_noise_torque_nm] * 3)
+            wrench = wrench + scale * self._rng.standard_normal(6)
+        return wrench
+
+    def gripper_pos(self) -> float:
+        """Finger closure, 0 open .. 1 closed."""
+        lo, hi = self._finger_range
+        return float(np.clip((self.data.qpos[self._finger_qpos_adr] - lo) / (hi - lo), 0.0, 1.0))
+
+    def set_gripper(self, gripper_pos: float) -> None:
+        """Command the fingers: 0 open .. 1 closed."""
+        lo, hi = self._gripper_range
+        self._gripper_ctrl = lo + float(np.clip(gripper_pos, 0.0, 1.0)) * (hi - lo)
+
+    # --------------------------------------------------------------------------------------------- stepping
+    def step(self, wrench_for_cycle: Callable[[float, np.ndarray, np.ndarray], np.ndarray]) -> None:
+        """One 2 ms force-mode cycle. `wrench_for_cycle(time_s, tcp_pose6, tcp_twist6)` gives the target wrench."""
+        m, d = self.model, self.data
+        mujoco.mj_step1(m, d)
+        pos, _ = self.tcp_pose_matrix()
+        twist = self.tcp_twist()
+        target = wrench_for_cycle(self.time_s, pos, twist)
+        v_ref = self.force_mode.update(target, self.tcp_wrench())
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._tcp_id)
+        jac = np.vstack([self._jacp[:, self._dof_adr], self._jacr[:, self._dof_adr]])
+        qd_ref = self.force_mode.joint_velocity(jac, v_ref)
+        self.q_ref = np.clip(self.q_ref + qd_ref * m.opt.timestep, self._joint_range[:, 0], self._joint_range[:, 1])
+        d.ctrl[self._act_ids] = self.q_ref
+        d.ctrl[self._gripper_act_id] = self._gripper_ctrl
+        # The UR controller compensates gravity and Coriolis forces and feeds the reference velocity forward.
+        d.qfrc_applied[self._dof_adr] = d.qfrc_bias[self._dof_adr] + self._kv * qd_ref
+        mujoco.mj_step2(m, d)
+        self.time_s += m.opt.timestep
+
+    def forward(self) -> None:
+        """Recompute every derived quantity (kinematics, sensors) for the current state."""
+        mujoco.mj_forward(self.model, self.data)
+
+    def is_success(self) -> bool:
+        return self.task.is_success(self.model, self.data)
+
+    def goal(self) -> dict[str, np.ndarray]:
+        return self.task.goal(self.model, self.data)
+
+    # -------------------------------------------------------------------------------------------- rendering
+    def render(self, camera: str) -> np.ndarray:
+        """RGB image (H, W, 3) uint8 from one of the scene cameras."""
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.config.image_height, self.config.image_width)
+        self._renderer.update_scene(self.data, camera=camera)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

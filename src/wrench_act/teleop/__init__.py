@@ -1,0 +1,1 @@
+"""LeRobot teleoperators provided by wrench_act."""

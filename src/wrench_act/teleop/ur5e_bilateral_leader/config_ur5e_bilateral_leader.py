@@ -1,0 +1,26 @@
+"""Configuration of the `ur5e_bilateral_leader` teleoperator: a leader UR5e with an F/T handle."""
+
+from dataclasses import dataclass
+
+from lerobot.teleoperators.config import TeleoperatorConfig
+
+
+@TeleoperatorConfig.register_subclass("ur5e_bilateral_leader")
+@dataclass
+class UR5eBilateralLeaderConfig(TeleoperatorConfig):
+    """The leader of the bilateral pair. On the twin a scripted person pushes its handle."""
+
+    # "twin" (a scripted person on a simulated leader) or "ur_rtde" (the real leader arm).
+    backend: str = "twin"
+    # Real arms only: the leader's controller, and the follower's, which the leader reads to mirror its pose.
+    leader_ip: str = "192.168.1.101"
+    follower_ip: str = "192.168.1.102"
+    # Twin only: the task the scripted person performs, its seed, and the follower twin it pairs with.
+    task: str = "peg_insertion"
+    seed: int = 0
+    twin_id: str = "default"
+
+    def __post_init__(self) -> None:
+        from wrench_act.backends import check_backend
+
+        check_backend(self.backend)

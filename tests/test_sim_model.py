@@ -1,0 +1,191 @@
+"""Checks of the MuJoCo model files: UR5e kinematics, gripper mass, F/T sign, stepping, hole fit, cameras."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+ASSETS = Path(__file__).resolve().parents[1] / "src" / "wrench_act" / "sim" / "assets"
+ROBOT_XML = ASSETS / "ur5e_gripper.xml"
+SCENE_XML = ASSETS / "scene_peg_insertion.xml"
+
+# Universal Robots, "DH parameters for calculations of kinematics and dynamics", UR5e row.
+DH_D = [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996]
+DH_A = [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0]
+DH_ALPHA = [np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0]
+ARM_JOINTS = [
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+]
+GRAVITY = 9.81
+
+
+def dh_forward_kinematics(q: np.ndarray) -> np.ndarray:
+    """T01 T12 ... T56 (4 x 4) with T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)."""
+    t = np.eye(4)
+    for qi, d, a, alpha in zip(q, DH_D, DH_A, DH_ALPHA):
+        ct, st, ca, sa = np.cos(qi), np.sin(qi), np.cos(alpha), np.sin(alpha)
+        t = t @ np.array(
+            [
+                [ct, -st * ca, st * sa, a * ct],
+                [st, ct * ca, -ct * sa, a * st],
+                [0.0, sa, ca, d],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+    return t
+
+
+@pytest.fixture(scope="module")
+def scene() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(SCENE_XML))
+
+
+def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def _pose(data: mujoco.MjData, body: int) -> tuple[np.ndarray, np.ndarray]:
+    return data.xpos[body].copy(), data.xmat[body].reshape(3, 3).copy()
+
+
+def _peg_in_gripper_frame(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    p_g, r_g = _pose(data, model.body("gripper_base").id)
+    p_p, _ = _pose(data, model.body("peg").id)
+    return r_g.T @ (p_p - p_g)
+
+
+@pytest.mark.parametrize("xml", [ROBOT_XML, SCENE_XML], ids=["robot", "scene"])
+def test_flange_pose_matches_ur5e_dh_forward_kinematics(xml: Path) -> None:
+    model = mujoco.MjModel.from_xml_path(str(xml))
+    data = mujoco.MjData(model)
+    qadr = [model.joint(name).qposadr[0] for name in ARM_JOINTS]
+    site = model.site("attachment_site").id
+    base = model.body("base_link").id
+    rng = np.random.default_rng(1234)
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        data.qpos[qadr] = q
+        mujoco.mj_kinematics(model, data)
+        p_b, r_b = _pose(data, base)
+        pos = r_b.T @ (data.site_xpos[site] - p_b)
+        rot = r_b.T @ data.site_xmat[site].reshape(3, 3)
+        expected = dh_forward_kinematics(q)
+        np.testing.assert_allclose(pos, expected[:3, 3], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(rot, expected[:3, :3], rtol=0, atol=1e-9)
+
+
+def test_gripper_assembly_weighs_about_one_kg(scene: mujoco.MjModel) -> None:
+    mass = scene.body_subtreemass[scene.body("gripper_base").id]
+    # The peg is a free body of the world, held by the weld; it is not in gripper_base's subtree.
+    assert scene.body_parentid[scene.body("peg").id] == 0
+    assert 0.9 <= mass <= 1.1
+
+
+def test_tcp_offset_and_home_keyframe(scene: mujoco.MjModel) -> None:
+    data = _home_data(scene)
+    flange = scene.site("attachment_site").id
+    tcp = scene.site("tcp").id
+    r_f = data.site_xmat[flange].reshape(3, 3)
+    r_t = data.site_xmat[tcp].reshape(3, 3)
+    offset = r_f.T @ (data.site_xpos[tcp] - data.site_xpos[flange])
+    np.testing.assert_allclose(offset[:2], 0.0, atol=1e-12)
+    assert 0.16 <= offset[2] <= 0.18
+    np.testing.assert_allclose(r_t, r_f, atol=1e-12)
+    # Home: tool z straight down, tcp above the nominal hole, ctrl = qpos, peg where the weld holds it.
+    np.testing.assert_allclose(r_t[:, 2], [0.0, 0.0, -1.0], atol=1e-8)
+    np.testing.assert_allclose(data.site_xpos[tcp], [0.45, 0.0, 0.15], atol=1e-6)
+    qadr = [scene.joint(name).qposadr[0] for name in ARM_JOINTS]
+    np.testing.assert_allclose(data.ctrl[:6], data.qpos[qadr], atol=1e-12)
+    np.testing.assert_allclose(data.ctrl[6], data.qpos[scene.joint("left_finger_joint").qposadr[0]])
+    weld = scene.eq("peg_grasp")
+    np.testing.assert_allclose(_peg_in_gripper_frame(scene, data), scene.eq_data[weld.id][3:6], atol=1e-8)
+    tip = data.site_xpos[scene.site("peg_tip").id]
+    assert abs(np.dot(tip - data.site_xpos[tcp], r_t[:, 2]) - 0.04) < 0.005
+
+
+def test_hanging_gripper_ft_reads_its_weight(scene: mujoco.MjModel) -> None:
+    model = scene
+    data = _home_data(model)
+    for _ in range(int(1.0 / model.opt.timestep)):  # servos hold the home ctrl; let the arm settle
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    mujoco.mj_rnePostConstraint(model, data)
+    site = model.site("ft_sensor").id
+    force_world = data.site_xmat[site].reshape(3, 3) @ data.sensor("ft_force").data
+    mass = model.body_subtreemass[model.body("gripper_base").id] + model.body_mass[model.body("peg").id]
+    weight = mass * GRAVITY
+    assert abs(model.opt.gravity[2] + GRAVITY) < 1e-9
+    # Sign convention: the flange holds the gripper (and the welded peg) up, the reading points up.
+    assert abs(force_world[2] - weight) < 0.02 * weight
+    assert np.linalg.norm(force_world[:2]) < 0.02 * weight
+
+
+def test_scene_steps_without_warnings(scene: mujoco.MjModel) -> None:
+    model = scene
+    data = _home_data(model)
+    rel0 = _peg_in_gripper_frame(model, data)
+    ctrl = data.ctrl.copy()
+    for _ in range(int(1.0 / model.opt.timestep)):
+        data.ctrl[:] = ctrl
+        mujoco.mj_step(model, data)
+    assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
+    assert np.all(np.isfinite(data.qpos))
+    assert np.linalg.norm(_peg_in_gripper_frame(model, data) - rel0) < 1e-3
+
+
+def test_peg_fits_hole_with_at_most_one_mm_clearance(scene: mujoco.MjModel) -> None:
+    m = scene
+
+    def box(name: str) -> tuple[np.ndarray, np.ndarray]:
+        g = m.geom(name)
+        assert g.type[0] == mujoco.mjtGeom.mjGEOM_BOX
+        return m.geom_pos[g.id].copy(), m.geom_size[g.id].copy()
+
+    (p_px, s_px), (p_nx, s_nx) = box("hole_wall_px"), box("hole_wall_nx")
+    (p_py, s_py), (p_ny, s_ny) = box("hole_wall_py"), box("hole_wall_ny")
+    gap_x = (p_px[0] - s_px[0]) - (p_nx[0] + s_nx[0])
+    gap_y = (p_py[1] - s_py[1]) - (p_ny[1] + s_ny[1])
+    _, s_peg = box("peg")
+    peg_width = 2 * s_peg[:2]
+    for gap, width in zip((gap_x, gap_y), peg_width):
+        clearance = gap - width
+        assert 0.0 < clearance <= 0.001 + 1e-12
+    # Hole depth 0.03 m from hole_top to hole_bottom; the floor's top face is the hole bottom.
+    top = m.site_pos[m.site("hole_top").id]
+    bottom = m.site_pos[m.site("hole_bottom").id]
+    assert abs(top[2] - bottom[2] - 0.03) < 1e-12
+    p_floor, s_floor = box("hole_floor")
+    assert abs(p_floor[2] + s_floor[2] - bottom[2]) < 1e-12
+    assert abs(p_px[2] + s_px[2] - top[2]) < 1e-12
+    # The peg is longer than the hole is deep and its tip site is on its end face.
+    assert 2 * s_peg[2] > 0.03
+    np.testing.assert_allclose(np.abs(m.site_pos[m.site("peg_tip").id]), [0.0, 0.0, s_peg[2]])
+
+
+def test_three_cameras_render(scene: mujoco.MjModel) -> None:
+    data = _home_data(scene)
+    try:
+        renderer = mujoco.Renderer(scene, height=96, width=128)
+    except Exception as exc:  # no OpenGL backend on this machine
+        pytest.skip(f"no OpenGL context (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): {exc}")
+    try:
+        for cam in ("top", "side", "wrist"):
+            renderer.update_scene(data, camera=cam)
+            img = renderer.render()
+            assert img.shape == (96, 128, 3)
+            assert img.std() > 5.0, cam
+    finally:
+        renderer.close()
