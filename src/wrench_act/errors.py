@@ -22,3 +22,7 @@ class ArmNotConnectedError(WrenchActError, ConnectionError):
 
 class TwinNotFoundError(WrenchActError, LookupError):
     """A leader looked for a follower twin that no follower has started in this process."""
+
+
+class ArmConnectionLostError(WrenchActError, ConnectionError):
+    """The link to the arm dropped while in use; the arm's own watchdog stops force mode."""

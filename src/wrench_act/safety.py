@@ -77,6 +77,12 @@ class WrenchSafetyLayer:
 
     limits: SafetyLimits = field(default_factory=SafetyLimits)
 
+    def __post_init__(self) -> None:
+        lim = self.limits
+        self._bound = np.concatenate([lim.max_force_n, lim.max_torque_nm])
+        self._lo = np.asarray(lim.workspace_min_m, dtype=float)
+        self._hi = np.asarray(lim.workspace_max_m, dtype=float)
+
     def is_stale(self, command_age_s: float) -> bool:
         """Watchdog: a target older than `watchdog_timeout_s` must be replaced by zero wrench."""
         return command_age_s > self.limits.watchdog_timeout_s
@@ -92,26 +98,25 @@ class WrenchSafetyLayer:
         report = SafetyReport()
         out = np.array(wrench, dtype=float)
 
-        bound = np.concatenate([lim.max_force_n, lim.max_torque_nm])
-        clipped = np.clip(out, -bound, bound)
-        report.clipped = bool(np.any(clipped != out))
-        out = clipped
+        if (np.abs(out) > self._bound).any():
+            out = np.minimum(np.maximum(out, -self._bound), self._bound)
+            report.clipped = True
         for sl, max_norm in ((slice(0, 3), lim.max_force_norm_n), (slice(3, 6), lim.max_torque_norm_nm)):
-            norm = float(np.linalg.norm(out[sl]))
+            norm = float(np.sqrt(out[sl] @ out[sl]))
             if norm > max_norm:
                 out[sl] *= max_norm / norm
                 report.clipped = True
 
-        lo, hi = np.asarray(lim.workspace_min_m), np.asarray(lim.workspace_max_m)
+        lo, hi = self._lo, self._hi
         below, above = tcp_position_m < lo, tcp_position_m > hi
-        if np.any(below | above):
+        if below.any() or above.any():
             report.outside_workspace = True
             out[:3][below] = np.maximum(out[:3][below], 0.0) + lim.workspace_wall_stiffness_n_m * (lo - tcp_position_m)[below]
             out[:3][above] = np.minimum(out[:3][above], 0.0) - lim.workspace_wall_stiffness_n_m * (tcp_position_m - hi)[above]
 
         for sl, max_speed in ((slice(0, 3), lim.max_tcp_speed_m_s), (slice(3, 6), lim.max_tcp_angular_speed_rad_s)):
             velocity = tcp_twist[sl]
-            speed = float(np.linalg.norm(velocity))
+            speed = float(np.sqrt(velocity @ velocity))
             if speed > max_speed:
                 report.over_speed = True
                 direction = velocity / speed

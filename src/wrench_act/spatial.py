@@ -5,6 +5,13 @@ import numpy as np
 _EPS = 1e-12
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors; np.cross costs ~30 us a call, this ~2 us, and it runs in the 500 Hz loop."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def skew(v: np.ndarray) -> np.ndarray:
     """3x3 cross-product matrix of a 3-vector: skew(a) @ b == cross(a, b)."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
@@ -64,4 +71,4 @@ def transport_wrench(wrench: np.ndarray, from_point: np.ndarray, to_point: np.nd
     The torque about `to_point` is the torque about `from_point` plus (from_point - to_point) x force.
     """
     force, torque = wrench[:3], wrench[3:]
-    return np.concatenate([force, torque + np.cross(from_point - to_point, force)])
+    return np.concatenate([force, torque + cross3(from_point - to_point, force)])

@@ -21,9 +21,17 @@ class TwinPhysics:
     # Standard deviation of the F/T sensor noise (N, Nm); the Axia80 resolves about 0.03 N.
     ft_noise_force_n: float = 0.05
     ft_noise_torque_nm: float = 0.002
+    # Simulated time the arm rests in force mode at the start of each episode, before time zero (s).
+    settle_time_s: float = 0.2
     # Wall-clock pause in the command stream (s) after which the scripted world resets the scene, as a person
-    # does while lerobot-record saves an episode. Only the twin does this.
-    scene_reset_gap_s: float = 0.5
+    # does while lerobot-record saves an episode (a pause of 0.45 s or more here; a slow loop step stays under
+    # 0.15 s). Only an episode older than `scene_reset_min_episode_s` of simulated time is reset. Twin only.
+    scene_reset_gap_s: float = 0.3
+    scene_reset_min_episode_s: float = 1.0
+
+    # Fault injection: the link to the twin drops after this much simulated time in total (s), as a pulled
+    # Ethernet cable would; force mode then stops and every further call raises. None: never.
+    link_drop_after_s: float | None = None
 
     def __post_init__(self) -> None:
         ratio = self.control_period_s / self.inner_period_s

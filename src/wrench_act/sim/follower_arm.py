@@ -11,7 +11,7 @@ import numpy as np
 from wrench_act.arm.interface import ArmState
 from wrench_act.control.command_loop import WrenchCommandLoop
 from wrench_act.control.wrench_law import WrenchLawGains
-from wrench_act.errors import ArmNotConnectedError
+from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim import registry
 from wrench_act.sim.config_twin import TwinConfig
@@ -36,6 +36,8 @@ class TwinFollowerArm:
         self._cycles_per_command = round(config.physics.control_period_s / config.physics.inner_period_s)
         self._last_command_wall_s: float | None = None
         self._rotvec_ref: np.ndarray | None = None
+        self._total_time_s = 0.0
+        self._link_lost = False
 
     @property
     def is_connected(self) -> bool:
@@ -49,6 +51,18 @@ class TwinFollowerArm:
     def _require(self) -> Ur5eTwin:
         if self.twin is None:
             raise ArmNotConnectedError("the twin follower is not connected; call connect() first")
+        drop_after = self.config.physics.link_drop_after_s
+        if not self._link_lost and drop_after is not None and self._total_time_s >= drop_after:
+            self._link_lost = True
+            # What the controller does when its client vanishes: its watchdog ends force mode.
+            self.loop.clear()
+            for _ in range(round(0.2 / self.config.physics.inner_period_s)):
+                self.twin.step(self.loop.tick)
+        if self._link_lost:
+            raise ArmConnectionLostError(
+                f"lost the link to the follower after {self._total_time_s:.2f} s; force mode was stopped by the "
+                "controller watchdog and the arm is at rest"
+            )
         return self.twin
 
     def reset_episode(self, seed: int | None = None) -> None:
@@ -61,9 +75,11 @@ class TwinFollowerArm:
 
     def read_state(self) -> ArmState:
         twin = self._require()
+        physics = self.config.physics
         if (
             self._last_command_wall_s is not None
-            and time.monotonic() - self._last_command_wall_s > self.config.physics.scene_reset_gap_s
+            and twin.time_s >= physics.scene_reset_min_episode_s
+            and time.monotonic() - self._last_command_wall_s > physics.scene_reset_gap_s
         ):
             # The caller paused (lerobot-record saving an episode): the scripted world resets the scene.
             self.reset_episode(self.config.seed + twin.episode_index + 1)
@@ -94,13 +110,14 @@ class TwinFollowerArm:
         twin = self._require()
         for _ in range(round(duration_s / self.config.physics.inner_period_s)):
             twin.step(self.loop.tick)
+        self._total_time_s += duration_s
 
     def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
         raise NotImplementedError("the follower runs force mode; pose servoing is the leader's job")
 
     def stop(self) -> None:
         """Leave force mode: zero target and let the damping bring the arm to rest (as forceModeStop + stopl)."""
-        if self.twin is None:
+        if self.twin is None or self._link_lost:
             return
         self.loop.clear()
         self.advance(0.2)

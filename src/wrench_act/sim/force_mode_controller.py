@@ -59,11 +59,11 @@ class ForceModeController:
         error = target_wrench - self._ft_filtered
         v = self.reference_twist + self.settings.gain_scaling * self.dt_s * self._inv_mass * error
         v *= 1.0 - self.settings.damping
-        self.reference_twist = np.clip(v, -self._speed_limits, self._speed_limits)
+        self.reference_twist = np.minimum(np.maximum(v, -self._speed_limits), self._speed_limits)
         return self.reference_twist
 
     def joint_velocity(self, jacobian: np.ndarray, reference_twist: np.ndarray) -> np.ndarray:
         """Joint velocities (rad/s) realising a TCP twist: damped least squares on the 6 x 6 TCP Jacobian."""
-        lam2 = self.params.dls_lambda**2
         jjt = jacobian @ jacobian.T
-        return jacobian.T @ np.linalg.solve(jjt + lam2 * np.eye(6), reference_twist)
+        jjt[np.diag_indices(6)] += self.params.dls_lambda**2
+        return jacobian.T @ np.linalg.solve(jjt, reference_twist)

@@ -5,7 +5,9 @@ how to run one force-mode cycle and how to render the cameras. It holds no polic
 arm backend decides what wrench each cycle commands.
 """
 
+import atexit
 import os
+import weakref
 from collections.abc import Callable
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -16,7 +18,7 @@ import numpy as np  # noqa: E402
 from wrench_act.sim.config_twin import TwinConfig  # noqa: E402
 from wrench_act.sim.force_mode_controller import ForceModeController  # noqa: E402
 from wrench_act.sim.tasks import Task, make_task  # noqa: E402
-from wrench_act.spatial import matrix_to_rotvec, transport_wrench  # noqa: E402
+from wrench_act.spatial import cross3, matrix_to_rotvec, transport_wrench  # noqa: E402
 
 ARM_JOINTS = (
     "shoulder_pan_joint",
@@ -34,6 +36,9 @@ GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 class Ur5eTwin:
     """One simulated follower UR5e in the scene of `config.task`."""
 
+    # mj_objectVelocity returns (angular, linear); our twists are (linear, angular).
+    _LIN_ANG = np.array([3, 4, 5, 0, 1, 2])
+
     def __init__(self, config: TwinConfig, task: Task | None = None) -> None:
         self.config = config
         self.task = task or make_task(config.task)
@@ -43,6 +48,9 @@ class Ur5eTwin:
         self._bind()
         self.force_mode = ForceModeController(config.force_mode, config.physics.admittance, config.physics.inner_period_s)
         self._renderer: mujoco.Renderer | None = None
+        # Free the GL context before interpreter shutdown tears down the EGL bindings it needs.
+        ref = weakref.ref(self)
+        atexit.register(lambda: ref() is not None and ref().close())
         self._rng = np.random.default_rng(config.seed)
         self.episode_index = -1
         self.time_s = 0.0
@@ -53,7 +61,7 @@ class Ur5eTwin:
         self._qpos_adr = m.jnt_qposadr[self._joint_ids]
         self._dof_adr = m.jnt_dofadr[self._joint_ids]
         self._act_ids = np.array([m.actuator(a).id for a in ARM_ACTUATORS])
-        self._joint_range = m.jnt_range[self._joint_ids].copy()
+        self._q_lo, self._q_hi = m.jnt_range[self._joint_ids, 0].copy(), m.jnt_range[self._joint_ids, 1].copy()
         for act, kp, kv in zip(self._act_ids, self.config.physics.servo_kp, self.config.physics.servo_kv, strict=True):
             m.actuator_gainprm[act, 0] = kp
             m.actuator_biasprm[act, :3] = (0.0, -kp, -kv)
@@ -68,9 +76,13 @@ class Ur5eTwin:
         self._ft_force_adr = m.sensor_adr[m.sensor("ft_force").id]
         self._ft_torque_adr = m.sensor_adr[m.sensor("ft_torque").id]
         self._home_key_id = m.key("home").id
-        self._jacp = np.zeros((3, m.nv))
-        self._jacr = np.zeros((3, m.nv))
+        self._jac = np.zeros((6, m.nv))  # rows: linear (3), angular (3)
+        dofs = self._dof_adr
+        contiguous = np.array_equal(dofs, np.arange(dofs[0], dofs[0] + 6))
+        self._arm_dofs = slice(int(dofs[0]), int(dofs[0]) + 6) if contiguous else dofs
         self._twist_buf = np.zeros(6)
+        phys = self.config.physics
+        self._ft_noise_scale = np.array([phys.ft_noise_force_n] * 3 + [phys.ft_noise_torque_nm] * 3)
         self.task.bind(m)
 
     # ----------------------------------------------------------------------------------------------- episodes
@@ -86,6 +98,11 @@ class Ur5eTwin:
         self.data.ctrl[self._act_ids] = self.q_ref
         self._gripper_ctrl = float(self.data.ctrl[self._gripper_act_id])
         self._calibrate_payload()
+        self.force_mode.reset()
+        # Entering force mode at rest: let the servos, the weld and the F/T reading settle before time zero.
+        zero = np.zeros(6)
+        for _ in range(round(self.config.physics.settle_time_s / self.model.opt.timestep)):
+            self.step(lambda *_: zero)
         self.force_mode.reset()
         self.time_s = 0.0
 
@@ -138,7 +155,7 @@ class Ur5eTwin:
     def tcp_twist(self) -> np.ndarray:
         """TCP twist (6,): linear (m/s) and angular (rad/s) velocity of the TCP point, base frame."""
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tcp_id, self._twist_buf, 0)
-        return np.concatenate([self._twist_buf[3:], self._twist_buf[:3]])
+        return self._twist_buf[self._LIN_ANG]
 
     def tcp_wrench(self, noise: bool = True) -> np.ndarray:
         """Payload-compensated F/T reading moved to the TCP, base frame (N, Nm): what the tool applies to the world.
@@ -153,11 +170,10 @@ class Ur5eTwin:
         torque = r_site @ d.sensordata[self._ft_torque_adr : self._ft_torque_adr + 3]
         weight = self.payload_mass_kg * GRAVITY_M_S2
         force = force + weight
-        torque = torque + np.cross(r_site @ self._payload_cog_sensor, weight)
+        torque = torque + cross3(r_site @ self._payload_cog_sensor, weight)
         wrench = transport_wrench(np.concatenate([force, torque]), p_site, d.site_xpos[self._tcp_id])
-        if noise and (self.config.physics.ft_noise_force_n > 0.0 or self.config.physics.ft_noise_torque_nm > 0.0):
-            scale = np.array([self.config.physics.ft_noise_force_n] * 3 + [self.config.physics.ft_noise_torque_nm] * 3)
-            wrench = wrench + scale * self._rng.standard_normal(6)
+        if noise:
+            wrench += self._ft_noise_scale * self._rng.standard_normal(6)
         return wrench
 
     def gripper_pos(self) -> float:
@@ -179,14 +195,13 @@ class Ur5eTwin:
         twist = self.tcp_twist()
         target = wrench_for_cycle(self.time_s, pos, twist)
         v_ref = self.force_mode.update(target, self.tcp_wrench())
-        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._tcp_id)
-        jac = np.vstack([self._jacp[:, self._dof_adr], self._jacr[:, self._dof_adr]])
-        qd_ref = self.force_mode.joint_velocity(jac, v_ref)
-        self.q_ref = np.clip(self.q_ref + qd_ref * m.opt.timestep, self._joint_range[:, 0], self._joint_range[:, 1])
+        mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], self._tcp_id)
+        qd_ref = self.force_mode.joint_velocity(self._jac[:, self._arm_dofs], v_ref)
+        self.q_ref = np.minimum(np.maximum(self.q_ref + qd_ref * m.opt.timestep, self._q_lo), self._q_hi)
         d.ctrl[self._act_ids] = self.q_ref
         d.ctrl[self._gripper_act_id] = self._gripper_ctrl
         # The UR controller compensates gravity and Coriolis forces and feeds the reference velocity forward.
-        d.qfrc_applied[self._dof_adr] = d.qfrc_bias[self._dof_adr] + self._kv * qd_ref
+        d.qfrc_applied[self._arm_dofs] = d.qfrc_bias[self._arm_dofs] + self._kv * qd_ref
         mujoco.mj_step2(m, d)
         self.time_s += m.opt.timestep
 

@@ -1,0 +1,230 @@
+"""Force mode on the follower twin, through the public robot API, judged by physics rather than by the twin.
+
+Conventions (see `wrench_act.arm.interface`): base frame at the TCP; the action is the wrench the tool applies to
+the environment, so pressing down on the table is fz < 0 and the F/T reading then shows fz < 0 too. Each
+`send_action` holds its wrench for one 20 ms period and advances the simulation by that much.
+
+Scene facts used: at the home keyframe the TCP is near (0.45, 0, 0.15) m pointing down, the peg tip 0.04 m below
+the TCP, the table top at z = 0, the 0.08 m wide hole block randomised within +-0.04 m of (0.45, 0), so y > 0.12 m
+is free table.
+"""
+
+import numpy as np
+import pytest
+
+from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.spatial import matrix_to_rotvec, rotvec_to_matrix
+
+PERIOD_S = 0.02
+PEG_LENGTH_M = 0.04  # peg tip below the TCP
+DEFAULT_SPEED_LIMIT_M_S = 0.1  # ForceModeSettings default on vx, vy, vz
+ANGULAR_SPEED_LIMIT_RAD_S = 0.5
+AT_REST_M_S = 0.002
+
+WRENCH_KEYS = ("wrench.fx", "wrench.fy", "wrench.fz", "wrench.tx", "wrench.ty", "wrench.tz")
+
+
+def action(wrench=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), gripper: float = 1.0) -> dict[str, float]:
+    act = {key: float(v) for key, v in zip(WRENCH_KEYS, wrench, strict=True)}
+    act["gripper.pos"] = gripper
+    return act
+
+
+def position(obs) -> np.ndarray:
+    return np.array([obs["ee.x"], obs["ee.y"], obs["ee.z"]])
+
+
+def linear_velocity(obs) -> np.ndarray:
+    return np.array([obs["ee_vel.x"], obs["ee_vel.y"], obs["ee_vel.z"]])
+
+
+def angular_velocity(obs) -> np.ndarray:
+    return np.array([obs["ee_vel.wx"], obs["ee_vel.wy"], obs["ee_vel.wz"]])
+
+
+def force(obs) -> np.ndarray:
+    return np.array([obs["ft.fx"], obs["ft.fy"], obs["ft.fz"]])
+
+
+def rotation(obs) -> np.ndarray:
+    return rotvec_to_matrix(np.array([obs["ee.wx"], obs["ee.wy"], obs["ee.wz"]]))
+
+
+def hold(robot, wrench, seconds: float) -> list[dict]:
+    """Command `wrench` for `seconds` of simulated time; the observation after every period."""
+    observations = []
+    for _ in range(round(seconds / PERIOD_S)):
+        robot.send_action(action(wrench))
+        observations.append(robot.get_observation())
+    return observations
+
+
+@pytest.fixture
+def follower(make_follower):
+    """A connected follower without cameras. The wall-clock scene reset of the twin is pushed out of reach: these
+    tests are about physics, and a slow test machine must not teleport the arm home mid-test."""
+
+    def _make(seed: int = 0, **fields):
+        fields.setdefault("twin_physics", TwinPhysics(scene_reset_gap_s=3600.0))
+        return make_follower(seed=seed, **fields)
+
+    return _make
+
+
+def move_over_free_table(robot, push_n: float = 5.0) -> dict:
+    """Push the TCP sideways in +y until it is past the hole block (y > 0.12 m), then let it come to rest."""
+    obs = robot.get_observation()
+    for _ in range(150):
+        if obs["ee.y"] > 0.12:
+            break
+        robot.send_action(action((0.0, push_n, 0.0, 0.0, 0.0, 0.0)))
+        obs = robot.get_observation()
+    assert obs["ee.y"] > 0.12, f"could not move the TCP over the free table (y = {obs['ee.y']:.3f} m)"
+    return hold(robot, (0.0,) * 6, 0.3)[-1]
+
+
+@pytest.mark.parametrize("press_n", [5.0, 10.0, 20.0])
+def test_press_on_table_reads_commanded_force(follower, press_n: float) -> None:
+    robot = follower(seed=0)
+    obs = move_over_free_table(robot)
+    assert obs["ee.y"] > 0.12
+
+    # Descend under the press force until contact, then let the contact settle for 1.5 s.
+    wrench = (0.0, 0.0, -press_n, 0.0, 0.0, 0.0)
+    for step in range(200):  # 4 s: the tip is 0.11 m above the table and moves at most 0.1 m/s
+        robot.send_action(action(wrench))
+        obs = robot.get_observation()
+        if obs["ft.fz"] < -0.5 * press_n:
+            break
+    else:
+        pytest.fail(f"no contact after {200 * PERIOD_S} s of pressing down with {press_n} N (z = {obs['ee.z']:.3f})")
+    hold(robot, wrench, 1.5)
+    window = hold(robot, wrench, 0.5)
+
+    fz = np.array([o["ft.fz"] for o in window])
+    assert abs(fz.mean() - (-press_n)) <= 0.1 * press_n, f"mean ft.fz {fz.mean():.3f} N, commanded {-press_n} N"
+    # The table takes the push straight down: no lateral force is commanded, none is measured.
+    lateral = np.array([force(o)[:2] for o in window])
+    assert np.abs(lateral.mean(axis=0)).max() < 1.0, f"lateral force {lateral.mean(axis=0)} N while pressing down"
+    # The tool is at rest on the table: the peg tip is on the table top (z = 0), the TCP a peg length above it.
+    speeds = [np.linalg.norm(linear_velocity(o)) for o in window]
+    assert max(speeds) < AT_REST_M_S, f"TCP still moving at {max(speeds):.4f} m/s while pressing on the table"
+    assert max(np.linalg.norm(angular_velocity(o)) for o in window) < 0.02
+    assert window[-1]["ee.z"] == pytest.approx(PEG_LENGTH_M, abs=0.003), "the peg tip is not on the table top"
+
+
+FREE_SPACE_CASES = [
+    pytest.param((5.0, 0.0, 0.0), None, id="+x_5N-default_limit"),
+    pytest.param((5.0, 0.0, 0.0), 0.03, id="+x_5N-limit_0.03"),
+    pytest.param((0.0, 8.0, 0.0), None, id="+y_8N-default_limit"),
+    pytest.param((-15.0, 0.0, 0.0), None, id="-x_15N-default_limit"),
+    pytest.param((0.0, 0.0, 8.0), None, id="+z_8N-default_limit"),
+]
+
+
+@pytest.mark.parametrize(("force_n", "speed_limit"), FREE_SPACE_CASES)
+def test_free_space_force_moves_tcp_along_force_no_faster_than_limit(follower, force_n, speed_limit) -> None:
+    fields = {}
+    if speed_limit is not None:
+        fields["force_mode"] = ForceModeSettings(speed_limits=(speed_limit,) * 3 + (0.5,) * 3)
+    limit = DEFAULT_SPEED_LIMIT_M_S if speed_limit is None else speed_limit
+    robot = follower(seed=0, **fields)
+    start = position(robot.get_observation())
+
+    trace = hold(robot, (*force_n, 0.0, 0.0, 0.0), 1.0)
+
+    displacement = position(trace[-1]) - start
+    direction = np.asarray(force_n) / np.linalg.norm(force_n)
+    cosine = float(displacement @ direction / np.linalg.norm(displacement))
+    assert np.linalg.norm(displacement) > 0.02, f"the TCP barely moved: {displacement} m"
+    assert cosine > 0.95, f"TCP moved {np.round(displacement, 4)} m under force {force_n} N (cosine {cosine:.3f})"
+    speeds = np.array([np.linalg.norm(linear_velocity(o)) for o in trace])
+    assert speeds.max() <= 1.05 * limit, (
+        f"TCP speed reached {speeds.max():.4f} m/s (at t = {(speeds.argmax() + 1) * PERIOD_S:.2f} s) "
+        f"with force-mode speed limit {limit} m/s"
+    )
+    # A pure force must not turn the tool: past the start-up transient (0.2 s) it does not spin, and overall its
+    # orientation barely changes.
+    spin = max(np.linalg.norm(angular_velocity(o)) for o in trace[10:])
+    assert spin < 0.05, f"the tool kept rotating at {spin:.3f} rad/s under a pure force {force_n} N"
+    turned = np.linalg.norm(matrix_to_rotvec(rotation(trace[-1]) @ rotation(trace[0]).T))
+    assert turned < 0.05, f"the tool turned by {np.degrees(turned):.1f} deg under a pure force {force_n} N"
+
+
+@pytest.mark.parametrize(
+    "moving_force_n",
+    [
+        pytest.param((5.0, 0.0, 0.0), id="after_+x_5N"),
+        pytest.param((0.0, 8.0, 0.0), id="after_+y_8N"),
+        pytest.param((-8.0, 0.0, 0.0), id="after_-x_8N"),
+    ],
+)
+def test_zero_command_brings_tcp_to_rest(follower, moving_force_n) -> None:
+    robot = follower(seed=0)
+    moving = hold(robot, (*moving_force_n, 0.0, 0.0, 0.0), 0.8)[-1]
+    v0 = linear_velocity(moving)
+    assert np.linalg.norm(v0) > 0.05, "precondition: the TCP is moving at speed"
+
+    stopping = hold(robot, (0.0,) * 6, 0.5)
+
+    speeds = np.array([np.linalg.norm(linear_velocity(o)) for o in stopping])
+    assert speeds[-1] < AT_REST_M_S, f"still moving at {speeds[-1]:.4f} m/s after 0.5 s of zero wrench"
+    # Only damping acts: the TCP slows down, never speeds up, and never comes back against its former motion.
+    assert speeds.max() <= 1.1 * np.linalg.norm(v0) + 1e-3, f"sped up to {speeds.max():.3f} m/s after a zero command"
+    travel = float((position(stopping[-1]) - position(moving)) @ (v0 / np.linalg.norm(v0)))
+    assert travel > -0.002, f"the TCP moved {travel * 1000:.1f} mm back against its motion under zero wrench"
+
+
+def test_gravity_does_not_make_arm_sag(follower) -> None:
+    robot = follower(seed=0)
+    first = robot.get_observation()
+
+    trace = [first, *hold(robot, (0.0,) * 6, 3.0)]
+
+    drift = np.array([position(o) - position(first) for o in trace])
+    assert np.abs(drift[:, 2]).max() < 0.001, f"TCP z moved {np.abs(drift[:, 2]).max() * 1000:.2f} mm under zero wrench"
+    assert np.linalg.norm(drift, axis=1).max() < 0.001, "TCP drifted under zero wrench in free space"
+    # Payload (gripper and peg) compensated: in free space the tool pushes on nothing.
+    forces = np.array([np.linalg.norm(force(o)) for o in trace])
+    assert forces.max() < 0.5, f"|ft force| {forces.max():.2f} N at rest in free space (sample {forces.argmax()})"
+
+
+def test_ft_reads_zero_while_moving_at_constant_speed_in_free_space(follower) -> None:
+    """Constant TCP velocity with a constant tool orientation: the payload does not accelerate and touches
+    nothing, so its compensated F/T reading is zero, as at rest."""
+    robot = follower(seed=0)
+    trace = hold(robot, (5.0, 0.0, 0.0, 0.0, 0.0, 0.0), 1.2)
+    cruise = trace[30:]  # after 0.6 s the speed is constant
+    speeds = np.array([np.linalg.norm(linear_velocity(o)) for o in cruise])
+    assert speeds.min() > 0.03 and np.ptp(speeds) < 0.005, "precondition: cruising at a constant speed"
+
+    forces = np.array([force(o) for o in cruise])
+    assert np.linalg.norm(forces, axis=1).max() < 0.5, (
+        f"F/T reads {np.round(forces.mean(axis=0), 2)} N on a tool cruising at {speeds.mean():.3f} m/s in free space"
+    )
+
+
+@pytest.mark.parametrize(
+    ("axis", "sign"),
+    [pytest.param(2, 1.0, id="+tz"), pytest.param(2, -1.0, id="-tz"), pytest.param(0, 1.0, id="+tx")],
+)
+def test_torque_command_rotates_tool_about_that_axis(follower, axis: int, sign: float) -> None:
+    robot = follower(seed=0)
+    first = robot.get_observation()
+    torque = np.zeros(3)
+    torque[axis] = 0.5 * sign
+    wrench = (0.0, 0.0, 0.0, *torque)
+
+    trace = hold(robot, wrench, 0.5)
+
+    omega = np.array([angular_velocity(o) for o in trace[5:]])
+    assert np.all(sign * omega[:, axis] > 0.0), f"angular velocity about axis {axis} has the wrong sign"
+    assert sign * omega[:, axis].mean() > 0.05, "the tool barely turns under 0.5 Nm"
+    assert np.linalg.norm(omega, axis=1).max() <= 1.05 * ANGULAR_SPEED_LIMIT_RAD_S
+    # The base-frame rotation between the first and last pose is about the commanded axis.
+    turned = matrix_to_rotvec(rotation(trace[-1]) @ rotation(first).T)
+    cosine = float(turned @ (torque / np.linalg.norm(torque)) / np.linalg.norm(turned))
+    assert cosine > 0.95, f"tool turned by {np.round(turned, 4)} rad under torque {torque} Nm"
+    # Force mode turns the tool about the TCP: the TCP itself stays put.
+    assert np.linalg.norm(position(trace[-1]) - position(first)) < 0.003

@@ -1,0 +1,163 @@
+"""End to end: stock `lerobot-record` with `ur5e_follower` + `ur5e_bilateral_leader` on the twin."""
+
+import json
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.cli import BIN, run_cli
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+
+pytestmark = pytest.mark.slow
+
+EPISODES, EPISODE_S, FPS = 2, 3, 50
+TASK = "Insert the peg into the hole."
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _record_args(root: Path, repo_id: str, *extra: str) -> list[str]:
+    return [
+        "--robot.type=ur5e_follower",
+        "--robot.camera_height=48",
+        "--robot.camera_width=64",
+        "--teleop.type=ur5e_bilateral_leader",
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        f"--dataset.fps={FPS}",
+        f"--dataset.episode_time_s={EPISODE_S}",
+        "--dataset.reset_time_s=0.5",
+        f"--dataset.single_task={TASK}",
+        "--dataset.push_to_hub=false",
+        "--dataset.no_stamp=true",
+        "--dataset.rgb_encoder.vcodec=h264",
+        "--play_sounds=false",
+        *extra,
+    ]
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """One lerobot-record run of two episodes, streaming to a headless rerun server that saves an .rrd."""
+    tmp = tmp_path_factory.mktemp("record")
+    root, rrd, port = tmp / "dataset", tmp / "stream.rrd", _free_port()
+    server = subprocess.Popen(
+        [str(BIN / "rerun"), "--port", str(port), "--save", str(rrd)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        time.sleep(1.5)
+        proc = run_cli(
+            "lerobot-record",
+            *_record_args(
+                root,
+                "local/peg_e2e",
+                f"--dataset.num_episodes={EPISODES}",
+                "--display_data=true",
+                "--display_ip=127.0.0.1",
+                f"--display_port={port}",
+            ),
+        )
+        time.sleep(1.0)
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    return {"proc": proc, "root": root, "rrd": rrd, "tmp": tmp}
+
+
+def test_record_cli_exits_cleanly_without_tracebacks(recording: dict) -> None:
+    proc = recording["proc"]
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout
+    assert "torchcodec" not in proc.stdout, "video decoding fell back to PyAV with a traceback"
+
+
+def test_recorded_dataset_has_the_wrench_action_and_19_state_schema(recording: dict) -> None:
+    info = json.loads((recording["root"] / "meta" / "info.json").read_text())
+    assert info["codebase_version"] == "v3.0"
+    assert info["fps"] == FPS
+    assert info["robot_type"] == "ur5e_follower"
+    features = info["features"]
+    assert features["action"]["names"] == list(WRENCH_ACTION_NAMES)
+    assert features["observation.state"]["names"] == list(STATE_NAMES)
+    for cam in CAMERA_NAMES:
+        assert features[f"observation.images.{cam}"]["dtype"] == "video"
+        assert features[f"observation.images.{cam}"]["shape"] == [48, 64, 3]
+        assert list((recording["root"] / "videos" / f"observation.images.{cam}").rglob("*.mp4"))
+
+
+def test_stock_lerobotdataset_reads_frames_and_episodes(recording: dict) -> None:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("local/peg_e2e", root=recording["root"])
+    assert ds.num_episodes == EPISODES
+    # lerobot-record paces on the wall clock: 150 frames per 3 s episode at 50 Hz. Whether the loop holds its
+    # rate is measured by benchmarks/bench_twin.py; here the loop must at least have run most of its steps.
+    assert ds.num_frames >= 0.6 * EPISODES * EPISODE_S * FPS
+    frame = ds[10]
+    assert tuple(frame["action"].shape) == (7,)
+    assert tuple(frame["observation.state"].shape) == (19,)
+    for cam in CAMERA_NAMES:
+        assert tuple(frame[f"observation.images.{cam}"].shape) == (3, 48, 64)
+    assert frame["task"] == TASK
+
+
+def test_each_recorded_episode_starts_from_a_fresh_scene(recording: dict) -> None:
+    """The scripted world resets the scene while lerobot-record saves: episode 2 starts at home, not mid-task."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("local/peg_e2e", root=recording["root"])
+    z = STATE_NAMES.index("ee.z")
+    states = np.stack([ds.hf_dataset[i]["observation.state"] for i in range(len(ds.hf_dataset))])
+    episodes = np.array([ds.hf_dataset[i]["episode_index"] for i in range(len(ds.hf_dataset))])
+    for ep in range(EPISODES):
+        first, last = states[episodes == ep][0], states[episodes == ep][-1]
+        assert first[z] == pytest.approx(0.15, abs=0.005), f"episode {ep} does not start at the home height"
+        assert last[z] < first[z] - 0.05, f"episode {ep}: the operator never brought the peg down to the hole"
+
+
+def test_display_data_streams_to_a_rerun_recording(recording: dict) -> None:
+    assert recording["rrd"].exists() and recording["rrd"].stat().st_size > 10_000
+
+
+def test_lerobot_dataset_viz_reads_the_recording(recording: dict) -> None:
+    out = recording["tmp"] / "viz"
+    proc = run_cli(
+        "lerobot-dataset-viz",
+        "--repo-id=local/peg_e2e",
+        f"--root={recording['root']}",
+        "--episode-index=0",
+        "--save=1",
+        f"--output-dir={out}",
+        timeout_s=300,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    rrds = list(out.glob("*.rrd"))
+    assert rrds and rrds[0].stat().st_size > 10_000
+
+
+def test_link_lost_mid_episode_stops_with_clear_error_and_keeps_saved_episodes(tmp_path: Path) -> None:
+    """The follower link drops during episode 2: a clear error, force mode stopped, episode 1 intact on disk."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root = tmp_path / "dataset"
+    # Episode 1 and its reset take 3.5 s of simulated time; the link drops 1 s into episode 2.
+    proc = run_cli(
+        "lerobot-record",
+        *_record_args(root, "local/peg_drop", "--dataset.num_episodes=2", "--robot.twin_physics.link_drop_after_s=4.5"),
+    )
+    assert proc.returncode != 0
+    assert "ArmConnectionLostError" in proc.stdout and "lost the link to the follower" in proc.stdout
+    ds = LeRobotDataset("local/peg_drop", root=root)
+    assert ds.num_episodes == 1
+    assert ds.num_frames >= 0.6 * EPISODE_S * FPS
+    assert ds[ds.num_frames - 1]["episode_index"].item() == 0
