@@ -1,8 +1,11 @@
 """wrench_act: force-domain imitation learning on LeRobot. Importing it registers every wrench_act type."""
 
+from wrench_act.envs import WrenchActSimEnvConfig
+from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig  # noqa: F401  (registers it)
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
 __version__ = "0.1.0"
 
-__all__ = ["UR5eBilateralLeader", "UR5eBilateralLeaderConfig", "UR5eFollower", "UR5eFollowerConfig"]
+__all__ = [
+    "WrenchActSimEnvConfig","UR5eBilateralLeader", "UR5eBilateralLeaderConfig", "UR5eFollower", "UR5eFollowerConfig"]

@@ -77,11 +77,13 @@ class TwinFollowerArm:
         twin = self._require()
         physics = self.config.physics
         if (
-            self._last_command_wall_s is not None
+            registry.has_operator(self.twin_id)
+            and self._last_command_wall_s is not None
             and twin.time_s >= physics.scene_reset_min_episode_s
             and time.monotonic() - self._last_command_wall_s > physics.scene_reset_gap_s
         ):
-            # The caller paused (lerobot-record saving an episode): the scripted world resets the scene.
+            # The loop paused (lerobot-record saving an episode): the scripted person resets the scene. Without
+            # a person at the leader (a policy rollout) nothing resets, however long the policy takes.
             self.reset_episode(self.config.seed + twin.episode_index + 1)
         twin.forward()
         pose = twin.tcp_pose()

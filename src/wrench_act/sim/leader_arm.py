@@ -33,6 +33,7 @@ class TwinLeaderArm:
     def connect(self) -> None:
         self.operator = make_operator(self.task, seed=self.seed)
         self._rng = np.random.default_rng(self.seed + 7919)
+        registry.register_operator(self.twin_id)
 
     def follower(self) -> TwinFollowerArm:
         """The follower this leader is paired with (lerobot-record connects the teleoperator first)."""
@@ -80,4 +81,5 @@ class TwinLeaderArm:
         pass
 
     def disconnect(self) -> None:
+        registry.unregister_operator(self.twin_id)
         self.operator = None

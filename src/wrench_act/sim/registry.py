@@ -8,6 +8,7 @@ if TYPE_CHECKING:
     from wrench_act.sim.follower_arm import TwinFollowerArm
 
 _FOLLOWERS: dict[str, "TwinFollowerArm"] = {}
+_OPERATORS: set[str] = set()
 
 
 def register_follower(twin_id: str, follower: "TwinFollowerArm") -> None:
@@ -27,3 +28,16 @@ def find_follower(twin_id: str) -> "TwinFollowerArm":
             f"no connected ur5e_follower twin with twin_id={twin_id!r} in this process "
             f"(connected: {sorted(_FOLLOWERS)}); connect the follower before asking the leader for an action"
         ) from None
+
+
+def register_operator(twin_id: str) -> None:
+    """A scripted person now stands at the leader paired with `twin_id`; only a person resets the scene."""
+    _OPERATORS.add(twin_id)
+
+
+def unregister_operator(twin_id: str) -> None:
+    _OPERATORS.discard(twin_id)
+
+
+def has_operator(twin_id: str) -> bool:
+    return twin_id in _OPERATORS

@@ -6,19 +6,16 @@ arm backend decides what wrench each cycle commands.
 """
 
 import atexit
-import os
 import weakref
 from collections.abc import Callable
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from wrench_act.sim.config_twin import TwinConfig  # noqa: E402
-from wrench_act.sim.force_mode_controller import ForceModeController  # noqa: E402
-from wrench_act.sim.tasks import Task, make_task  # noqa: E402
-from wrench_act.spatial import cross3, matrix_to_rotvec, transport_wrench  # noqa: E402
+from wrench_act.sim.config_twin import TwinConfig
+from wrench_act.sim.force_mode_controller import ForceModeController
+from wrench_act.sim.tasks import Task, make_task
+from wrench_act.spatial import cross3, matrix_to_rotvec, transport_wrench
 
 ARM_JOINTS = (
     "shoulder_pan_joint",
@@ -48,9 +45,6 @@ class Ur5eTwin:
         self._bind()
         self.force_mode = ForceModeController(config.force_mode, config.physics.admittance, config.physics.inner_period_s)
         self._renderer: mujoco.Renderer | None = None
-        # Free the GL context before interpreter shutdown tears down the EGL bindings it needs.
-        ref = weakref.ref(self)
-        atexit.register(lambda: ref() is not None and ref().close())
         self._rng = np.random.default_rng(config.seed)
         self.episode_index = -1
         self.time_s = 0.0
@@ -220,6 +214,9 @@ class Ur5eTwin:
         """RGB image (H, W, 3) uint8 from one of the scene cameras."""
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, self.config.image_height, self.config.image_width)
+            # Free the GL context at exit before EGL is terminated (atexit runs hooks last-registered first).
+            ref = weakref.ref(self)
+            atexit.register(lambda: ref() is not None and ref().close())
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 

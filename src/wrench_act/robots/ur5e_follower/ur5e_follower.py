@@ -10,16 +10,8 @@ from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnected
 
 from wrench_act.backends import FollowerBackendSpec, make_follower_backend
 from wrench_act.errors import InvalidWrenchError
-from wrench_act.features import (
-    FT_NAMES,
-    GRIPPER_NAME,
-    POSE_NAMES,
-    TWIST_NAMES,
-    WRENCH_NAMES,
-    camera_features,
-    state_features,
-    wrench_action_features,
-)
+from wrench_act.features import GRIPPER_NAME, WRENCH_NAMES, camera_features, state_features, wrench_action_features
+from wrench_act.observation import state_dict
 from wrench_act.robots.ur5e_follower.config_ur5e_follower import UR5eFollowerConfig
 
 logger = logging.getLogger(__name__)
@@ -87,11 +79,7 @@ class UR5eFollower(Robot):
 
     def get_observation(self) -> dict[str, Any]:
         arm = self._require()
-        state = arm.read_state()
-        obs: dict[str, Any] = {}
-        for names, values in ((POSE_NAMES, state.tcp_pose), (TWIST_NAMES, state.tcp_twist), (FT_NAMES, state.tcp_wrench)):
-            obs.update({name: float(v) for name, v in zip(names, values, strict=True)})
-        obs[GRIPPER_NAME] = float(state.gripper_pos)
+        obs: dict[str, Any] = state_dict(arm.read_state())
         for name, camera in self.cameras.items():
             obs[name] = camera.read()
         return obs

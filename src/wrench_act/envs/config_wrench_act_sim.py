@@ -1,0 +1,81 @@
+"""Configuration of the `wrench_act_sim` env: the follower twin, stepped by a policy at 50 Hz."""
+
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+from lerobot.configs.types import FeatureType, PolicyFeature
+from lerobot.envs.configs import EnvConfig
+
+from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.safety import SafetyLimits
+from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.sim.tasks import TASKS
+
+ENV_TYPE = "wrench_act_sim"
+
+
+@EnvConfig.register_subclass(ENV_TYPE)
+@dataclass
+class WrenchActSimEnvConfig(EnvConfig):
+    """Observations are exactly `ur5e_follower`'s dataset features; the action is its 7-D wrench action.
+
+    Camera sizes must match the dataset the policy was trained on (`--env.camera_height/width`).
+    """
+
+    task: str | None = "peg_insertion"
+    fps: int = 50
+    camera_height: int = 240
+    camera_width: int = 320
+    # Camera whose image `render()` returns for lerobot-eval's videos.
+    render_camera: str = "side"
+    # Episode step limit; None uses the task's time limit (15 s for peg insertion, 750 steps at 50 Hz).
+    episode_length: int | None = None
+    # Append one JSON line per finished episode here (success, 99th-percentile contact force, ...); "" = off.
+    episode_log: str = ""
+    force_mode: ForceModeSettings = field(default_factory=ForceModeSettings)
+    safety: SafetyLimits = field(default_factory=SafetyLimits)
+    wrench_law: WrenchLawGains = field(default_factory=WrenchLawGains)
+    twin_physics: TwinPhysics = field(default_factory=TwinPhysics)
+    features: dict[str, PolicyFeature] = field(default_factory=dict)
+    features_map: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise ValueError(f"unknown wrench_act_sim task {self.task!r}; available: {sorted(TASKS)}")
+        if self.render_camera not in CAMERA_NAMES:
+            raise ValueError(f"render_camera must be one of {CAMERA_NAMES}, got {self.render_camera!r}")
+        if abs(self.fps * self.twin_physics.control_period_s - 1.0) > 1e-9:
+            raise ValueError(
+                f"fps={self.fps} disagrees with twin_physics.control_period_s={self.twin_physics.control_period_s}"
+            )
+        self.features = {
+            "action": PolicyFeature(type=FeatureType.ACTION, shape=(len(WRENCH_ACTION_NAMES),)),
+            "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(len(STATE_NAMES),)),
+        }
+        self.features_map = {"action": "action", "agent_pos": "observation.state"}
+        for cam in CAMERA_NAMES:
+            key = f"pixels/{cam}"
+            self.features[key] = PolicyFeature(type=FeatureType.VISUAL, shape=(self.camera_height, self.camera_width, 3))
+            self.features_map[key] = f"observation.images.{cam}"
+
+    @property
+    def max_episode_steps(self) -> int:
+        if self.episode_length is not None:
+            return self.episode_length
+        return round(TASKS[self.task]().time_limit_s * self.fps)
+
+    @property
+    def gym_kwargs(self) -> dict:
+        return {"config": self}
+
+    def create_envs(self, n_envs: int, use_async_envs: bool = False) -> dict[str, dict[int, gym.vector.VectorEnv]]:
+        from wrench_act.envs.wrench_act_sim import make_wrench_act_sim_env
+
+        fns = [lambda: make_wrench_act_sim_env(self) for _ in range(n_envs)]
+        if use_async_envs and n_envs > 1:
+            vec = gym.vector.AsyncVectorEnv(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, context="forkserver")
+        else:
+            vec = gym.vector.SyncVectorEnv(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+        return {ENV_TYPE: {0: vec}}

@@ -1,0 +1,208 @@
+"""`wrench-act-generate`: scripted bilateral demonstrations on the twin, as fast as the machine allows.
+
+It drives the same `ur5e_follower` and `ur5e_bilateral_leader` objects that lerobot-record drives, builds the
+dataset features and frames with LeRobot's own functions exactly as lerobot-record does, and only drops the
+wall-clock pacing: the twin runs in lockstep, so the data equal a paced recording's. Resumable: rerun the same
+command with more episodes and it continues where it stopped (attempt k always uses seed + k).
+"""
+
+import argparse
+import dataclasses
+import json
+import logging
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
+
+logger = logging.getLogger(__name__)
+PROGRESS_FILE = "wrench_act_generation.json"
+
+
+@dataclass
+class GenerateConfig:
+    """What to generate and where."""
+
+    repo_id: str
+    root: Path
+    task: str = "peg_insertion"
+    num_episodes: int = 50
+    seed: int = 0
+    fps: int = 50
+    camera_height: int = 96
+    camera_width: int = 128
+    # Simulated time the operator keeps the part seated after success before the episode ends (s).
+    hold_after_success_s: float = 0.5
+    # Keep failed attempts too (they are usually discarded from demonstration data).
+    keep_failures: bool = False
+    vcodec: str = "libsvtav1"
+    push_to_hub: bool = False
+    private: bool = False
+
+
+def _features(robot: UR5eFollower) -> dict:
+    """Dataset features computed exactly as lerobot-record computes them (default processors, videos on)."""
+    from lerobot.datasets import aggregate_pipeline_dataset_features, create_initial_features
+    from lerobot.processor import make_default_processors
+    from lerobot.utils.feature_utils import combine_feature_dicts
+
+    teleop_action_processor, _, robot_observation_processor = make_default_processors()
+    return combine_feature_dicts(
+        aggregate_pipeline_dataset_features(
+            pipeline=teleop_action_processor,
+            initial_features=create_initial_features(action=robot.action_features),
+            use_videos=True,
+        ),
+        aggregate_pipeline_dataset_features(
+            pipeline=robot_observation_processor,
+            initial_features=create_initial_features(observation=robot.observation_features),
+            use_videos=True,
+        ),
+    )
+
+
+def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
+    from lerobot.configs.video import RGBEncoderConfig
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    encoder = RGBEncoderConfig(vcodec=cfg.vcodec)
+    progress = cfg.root / "meta" / PROGRESS_FILE
+    if progress.exists():
+        state = json.loads(progress.read_text())
+        if state["task"] != cfg.task or state["fps"] != cfg.fps or state["seed"] != cfg.seed:
+            raise ValueError(f"{cfg.root} was generated with {state}; it cannot be resumed with task={cfg.task}, "
+                             f"fps={cfg.fps}, seed={cfg.seed}")
+        dataset = LeRobotDataset.resume(cfg.repo_id, root=cfg.root, rgb_encoder=encoder, streaming_encoding=True)
+        return dataset, state
+    if cfg.root.exists():
+        raise FileExistsError(f"{cfg.root} exists but was not made by wrench-act-generate; choose another --root")
+    dataset = LeRobotDataset.create(
+        cfg.repo_id,
+        cfg.fps,
+        root=cfg.root,
+        robot_type=robot.name,
+        features=_features(robot),
+        use_videos=True,
+        rgb_encoder=encoder,
+        streaming_encoding=True,
+    )
+    return dataset, {"task": cfg.task, "fps": cfg.fps, "seed": cfg.seed, "next_attempt": 0, "attempts": []}
+
+
+def _run_episode(robot: UR5eFollower, teleop: UR5eBilateralLeader, dataset, cfg: GenerateConfig, seed: int) -> dict:
+    """One attempt from a fresh scene; frames go to the dataset buffer. Returns the attempt's record."""
+    from lerobot.utils.feature_utils import build_dataset_frame
+
+    robot.arm.reset_episode(seed)
+    twin = robot.arm.twin
+    description = twin.task.description
+    max_steps = round(twin.task.time_limit_s * cfg.fps)
+    hold_steps = round(cfg.hold_after_success_s * cfg.fps)
+    success_step = None
+    for step in range(max_steps):
+        obs = robot.get_observation()
+        action = teleop.get_action()
+        robot.send_action(action)
+        frame = {
+            **build_dataset_frame(dataset.features, obs, prefix="observation"),
+            **build_dataset_frame(dataset.features, action, prefix="action"),
+            "task": description,
+        }
+        dataset.add_frame(frame)
+        if success_step is None and twin.is_success():
+            success_step = step
+        if success_step is not None and step - success_step >= hold_steps:
+            break
+    return {"seed": seed, "success": success_step is not None, "frames": step + 1}
+
+
+def generate(cfg: GenerateConfig) -> Path:
+    """Generate until the dataset holds `cfg.num_episodes` episodes; returns the dataset root."""
+    from tqdm import tqdm
+
+    twin_id = f"generate-{time.monotonic_ns()}"
+    # Lockstep has no pauses to read as a scene reset; episodes are reset explicitly.
+    physics = dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf)
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            task=cfg.task,
+            seed=cfg.seed,
+            camera_height=cfg.camera_height,
+            camera_width=cfg.camera_width,
+            twin_id=twin_id,
+            twin_physics=physics,
+        )
+    )
+    teleop = UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=cfg.task, seed=cfg.seed, twin_id=twin_id))
+    dataset, state = _open_dataset(cfg, robot)
+    teleop.connect()
+    robot.connect()
+    progress_path = cfg.root / "meta" / PROGRESS_FILE
+    t0, sim_s = time.perf_counter(), 0.0
+    bar = tqdm(total=cfg.num_episodes, initial=dataset.num_episodes, desc=f"{cfg.task} demos", unit="ep")
+    try:
+        while dataset.num_episodes < cfg.num_episodes:
+            attempt = state["next_attempt"]
+            record = _run_episode(robot, teleop, dataset, cfg, cfg.seed + attempt)
+            sim_s += record["frames"] / cfg.fps
+            if record["success"] or cfg.keep_failures:
+                dataset.save_episode()
+                bar.update(1)
+            else:
+                dataset.clear_episode_buffer()
+            state["next_attempt"] = attempt + 1
+            state["attempts"].append(record)
+            progress_path.write_text(json.dumps(state, indent=1))
+            bar.set_postfix(real_time_x=f"{sim_s / (time.perf_counter() - t0):.1f}")
+    finally:
+        bar.close()
+        dataset.finalize()
+        robot.disconnect()
+        teleop.disconnect()
+    if cfg.push_to_hub:
+        dataset.push_to_hub(private=cfg.private)
+    return cfg.root
+
+
+def parse_args(argv: list[str] | None = None) -> GenerateConfig:
+    p = argparse.ArgumentParser(prog="wrench-act-generate", description=__doc__.splitlines()[0])
+    p.add_argument("--repo-id", required=True, help="dataset repo id, e.g. local/peg_insertion_bilateral")
+    p.add_argument("--root", required=True, type=Path, help="dataset directory (created, or resumed)")
+    p.add_argument("--task", default=GenerateConfig.task)
+    p.add_argument("--num-episodes", type=int, default=GenerateConfig.num_episodes)
+    p.add_argument("--seed", type=int, default=GenerateConfig.seed)
+    p.add_argument("--camera-height", type=int, default=GenerateConfig.camera_height)
+    p.add_argument("--camera-width", type=int, default=GenerateConfig.camera_width)
+    p.add_argument("--vcodec", default=GenerateConfig.vcodec)
+    p.add_argument("--keep-failures", action="store_true")
+    p.add_argument("--push-to-hub", action="store_true")
+    p.add_argument("--private", action="store_true")
+    a = p.parse_args(argv)
+    return GenerateConfig(
+        repo_id=a.repo_id,
+        root=a.root,
+        task=a.task,
+        num_episodes=a.num_episodes,
+        seed=a.seed,
+        camera_height=a.camera_height,
+        camera_width=a.camera_width,
+        vcodec=a.vcodec,
+        keep_failures=a.keep_failures,
+        push_to_hub=a.push_to_hub,
+        private=a.private,
+    )
+
+
+def main(argv: list[str] | None = None) -> None:
+    logging.basicConfig(level=logging.INFO)
+    cfg = parse_args(argv)
+    root = generate(cfg)
+    print(f"dataset: {root}")
+
+
+if __name__ == "__main__":
+    main()
