@@ -1,0 +1,83 @@
+"""`wrench_act_sim`: the env is the robot's twin, observation for observation."""
+
+import json
+
+import numpy as np
+import pytest
+
+from wrench_act.envs import WrenchActSimEnvConfig
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+
+H, W = 32, 48
+
+
+def _actions(n: int) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    wrench = rng.normal(0.0, [4, 4, 4, 0.2, 0.2, 0.2], size=(n, 6))
+    return np.concatenate([wrench, np.ones((n, 1))], axis=1)
+
+
+def test_env_features_map_onto_the_recorded_dataset_feature_names() -> None:
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W)
+    robot_features = UR5eFollower(UR5eFollowerConfig(camera_height=H, camera_width=W)).observation_features
+    assert cfg.features_map["agent_pos"] == "observation.state"
+    assert cfg.features["agent_pos"].shape == (len(STATE_NAMES),) == (sum(v is float for v in robot_features.values()),)
+    for cam in CAMERA_NAMES:
+        assert cfg.features_map[f"pixels/{cam}"] == f"observation.images.{cam}"
+        assert cfg.features[f"pixels/{cam}"].shape == robot_features[cam]
+    assert cfg.features["action"].shape == (len(WRENCH_ACTION_NAMES),)
+
+
+def test_env_and_robot_observe_the_same_state_and_images_for_the_same_seed_and_actions() -> None:
+    seed, actions = 5, _actions(40)
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W)
+    vec = cfg.create_envs(1)["wrench_act_sim"][0]
+    robot = UR5eFollower(UR5eFollowerConfig(seed=seed, camera_height=H, camera_width=W, twin_id="equality"))
+    robot.connect()
+    try:
+        env_obs, _ = vec.reset(seed=[seed])
+        for k, action in enumerate(actions):
+            robot_obs = robot.get_observation()
+            robot_state = np.array([robot_obs[name] for name in STATE_NAMES], dtype=np.float32)
+            np.testing.assert_allclose(env_obs["agent_pos"][0], robot_state, rtol=0, atol=1e-6, err_msg=f"step {k}")
+            for cam in CAMERA_NAMES:
+                np.testing.assert_array_equal(env_obs["pixels"][cam][0], robot_obs[cam], err_msg=f"{cam} at step {k}")
+            robot.send_action(dict(zip(WRENCH_ACTION_NAMES, action.tolist(), strict=True)))
+            env_obs, *_ = vec.step(action[None, :])
+    finally:
+        robot.disconnect()
+        vec.close()
+
+
+def test_env_episode_log_records_success_and_99th_percentile_contact_force(tmp_path) -> None:
+    log = tmp_path / "episodes.jsonl"
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W, episode_length=200, episode_log=str(log))
+    vec = cfg.create_envs(1)["wrench_act_sim"][0]
+    vec.reset(seed=[1])
+    press_down = np.array([[0.0, 0.0, -15.0, 0.0, 0.0, 0.0, 1.0]])
+    done = False
+    while not done:
+        _, _, terminated, truncated, info = vec.step(press_down)
+        done = bool(terminated[0] or truncated[0])
+    vec.close()
+    (record,) = [json.loads(line) for line in log.read_text().splitlines()]
+    assert record["seed"] == 1 and record["steps"] == 200 and record["success"] is False
+    # Pressing the peg onto the block with 15 N for 4 s: the sustained near-peak force is the commanded 15 N,
+    # while the single-sample impact spike on touching the block (0.1 m/s) is what p99 is meant to ignore.
+    assert record["p99_force_n"] == pytest.approx(15.0, rel=0.15)
+    assert record["max_force_n"] > 1.5 * record["p99_force_n"]
+
+
+def test_env_rejects_actions_of_the_wrong_size() -> None:
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W)
+    vec = cfg.create_envs(1)["wrench_act_sim"][0]
+    vec.reset(seed=[0])
+    with pytest.raises(ValueError, match="7-D action"):
+        vec.step(np.zeros((1, 6)))
+    vec.close()
+
+
+def test_unknown_task_lists_the_available_ones() -> None:
+    with pytest.raises(ValueError, match="peg_insertion"):
+        WrenchActSimEnvConfig(task="juggling")

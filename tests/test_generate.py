@@ -1,0 +1,107 @@
+"""`wrench-act-generate` writes what lerobot-record writes, fast, resumably, from seeded scenes."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.cli import BIN, run_cli
+from wrench_act.features import STATE_NAMES
+
+pytestmark = pytest.mark.slow
+H, W = 32, 48
+
+
+def _schema(root: Path) -> dict:
+    info = json.loads((root / "meta" / "info.json").read_text())
+    return {"fps": info["fps"], "robot_type": info["robot_type"], "features": info["features"]}
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("gen") / "ds"
+    proc = run_cli(
+        "wrench-act-generate",
+        "--repo-id=local/gen_test",
+        f"--root={root}",
+        "--num-episodes=2",
+        "--seed=10",
+        f"--camera-height={H}",
+        f"--camera-width={W}",
+        "--vcodec=h264",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout
+    return root
+
+
+def test_generated_dataset_has_exactly_the_schema_lerobot_record_writes(generated: Path, tmp_path: Path) -> None:
+    recorded = tmp_path / "recorded"
+    proc = run_cli(
+        "lerobot-record",
+        "--robot.type=ur5e_follower",
+        f"--robot.camera_height={H}",
+        f"--robot.camera_width={W}",
+        "--teleop.type=ur5e_bilateral_leader",
+        "--dataset.repo_id=local/rec_schema",
+        f"--dataset.root={recorded}",
+        "--dataset.fps=50",
+        "--dataset.num_episodes=1",
+        "--dataset.episode_time_s=1",
+        "--dataset.reset_time_s=0",
+        "--dataset.single_task=Insert the peg into the hole.",
+        "--dataset.push_to_hub=false",
+        "--dataset.no_stamp=true",
+        "--dataset.rgb_encoder.vcodec=h264",
+        "--play_sounds=false",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert _schema(generated) == _schema(recorded)
+
+
+def test_generated_episodes_are_successful_demonstrations(generated: Path) -> None:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("local/gen_test", root=generated)
+    assert ds.num_episodes == 2
+    progress = json.loads((generated / "meta" / "wrench_act_generation.json").read_text())
+    kept = [a for a in progress["attempts"] if a["success"]]
+    assert len(kept) == 2 and kept[0]["seed"] == 10
+    z = STATE_NAMES.index("ee.z")
+    episodes = np.array(ds.hf_dataset["episode_index"])
+    states = np.stack(ds.hf_dataset["observation.state"])
+    for ep in range(2):
+        # The peg tip starts 0.08 m above the hole entrance and ends inserted >= 0.02 m: the TCP drops >= 0.1 m.
+        assert states[episodes == ep][0][z] - states[episodes == ep][-1][z] >= 0.1
+    assert ds[0]["task"] == "Insert the peg into the hole."
+
+
+def test_rerunning_with_more_episodes_resumes_with_the_next_seeds(generated: Path) -> None:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    before = json.loads((generated / "meta" / "wrench_act_generation.json").read_text())
+    proc = run_cli(
+        "wrench-act-generate",
+        "--repo-id=local/gen_test",
+        f"--root={generated}",
+        "--num-episodes=3",
+        "--seed=10",
+        f"--camera-height={H}",
+        f"--camera-width={W}",
+        "--vcodec=h264",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    after = json.loads((generated / "meta" / "wrench_act_generation.json").read_text())
+    assert after["attempts"][: len(before["attempts"])] == before["attempts"]
+    assert after["attempts"][len(before["attempts"])]["seed"] == 10 + len(before["attempts"])
+    assert LeRobotDataset("local/gen_test", root=generated).num_episodes == 3
+
+
+def test_resuming_with_another_seed_is_refused(generated: Path) -> None:
+    proc = run_cli("wrench-act-generate", "--repo-id=local/gen_test", f"--root={generated}", "--seed=99")
+    assert proc.returncode != 0 and "cannot be resumed" in proc.stdout
+
+
+def test_generator_cli_is_installed() -> None:
+    assert (BIN / "wrench-act-generate").exists()
