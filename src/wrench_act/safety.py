@@ -87,6 +87,21 @@ class WrenchSafetyLayer:
         """Watchdog: a target older than `watchdog_timeout_s` must be replaced by zero wrench."""
         return command_age_s > self.limits.watchdog_timeout_s
 
+    def limit_magnitude(self, wrench: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Per-axis clip, then norm scaling of force and torque; returns the limited wrench and whether it changed."""
+        lim = self.limits
+        out = np.array(wrench, dtype=float)
+        changed = False
+        if (np.abs(out) > self._bound).any():
+            out = np.minimum(np.maximum(out, -self._bound), self._bound)
+            changed = True
+        for sl, max_norm in ((slice(0, 3), lim.max_force_norm_n), (slice(3, 6), lim.max_torque_norm_nm)):
+            norm = float(np.sqrt(out[sl] @ out[sl]))
+            if norm > max_norm:
+                out[sl] *= max_norm / norm
+                changed = True
+        return out, changed
+
     def filter(
         self,
         wrench: np.ndarray,

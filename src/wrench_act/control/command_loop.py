@@ -24,23 +24,29 @@ class WrenchCommandLoop:
         self._layer = WrenchSafetyLayer(self.limits)
         self._kd = self.gains.as_vector()
         self._target = np.zeros(6)
+        self._target_clipped = False
         self._target_time_s = -np.inf
         self.last_report = SafetyReport()
         self.last_command = np.zeros(6)
 
     def set_target(self, wrench: np.ndarray, now_s: float) -> np.ndarray:
-        """Accept a new target wrench (6,) at time `now_s` (s). Non-finite input raises and zeroes the target."""
+        """Accept a new target wrench (6,) at time `now_s` (s); returns it within the magnitude limits.
+
+        Malformed or non-finite input raises `InvalidWrenchError` and zeroes the target.
+        """
         try:
-            self._target = check_wrench(wrench)
+            target = check_wrench(wrench)
         except Exception:
             self.clear()
             raise
+        self._target, self._target_clipped = self._layer.limit_magnitude(target)
         self._target_time_s = now_s
         return self._target.copy()
 
     def clear(self) -> None:
         """Drop the held target: the next ticks command zero wrench plus damping."""
         self._target = np.zeros(6)
+        self._target_clipped = False
         self._target_time_s = -np.inf
 
     def tick(self, now_s: float, tcp_position_m: np.ndarray, tcp_twist: np.ndarray) -> np.ndarray:
@@ -50,5 +56,6 @@ class WrenchCommandLoop:
         wrench = damped_wrench(held, tcp_twist, self._kd)
         safe, report = self._layer.filter(wrench, tcp_position_m, tcp_twist)
         report.watchdog_tripped = stale
+        report.clipped = report.clipped or (self._target_clipped and not stale)
         self.last_report, self.last_command = report, safe
         return safe

@@ -93,7 +93,7 @@ class TwinFollowerArm:
             time_s=twin.time_s,
             tcp_pose=pose,
             tcp_twist=twin.tcp_twist(),
-            tcp_wrench=twin.tcp_wrench(),
+            tcp_wrench=twin.measured_wrench.copy(),
             gripper_pos=twin.gripper_pos(),
             commanded_wrench=self.loop.last_command.copy(),
             watchdog_tripped=self.loop.last_report.watchdog_tripped,

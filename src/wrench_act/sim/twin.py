@@ -59,7 +59,9 @@ class Ur5eTwin:
         for act, kp, kv in zip(self._act_ids, self.config.physics.servo_kp, self.config.physics.servo_kv, strict=True):
             m.actuator_gainprm[act, 0] = kp
             m.actuator_biasprm[act, :3] = (0.0, -kp, -kv)
-        self._kv = np.asarray(self.config.physics.servo_kv)
+        self._kv_over_kp = np.asarray(self.config.physics.servo_kv) / np.asarray(self.config.physics.servo_kp)
+        for act in self._act_ids:
+            m.actuator_ctrllimited[act] = 0  # the setpoint carries the feed-forward; joint limits bound q_ref
         self._tcp_id = m.site("tcp").id
         self._ft_site_id = m.site("ft_sensor").id
         self._gripper_body_id = m.body("gripper_base").id
@@ -93,6 +95,7 @@ class Ur5eTwin:
         self._gripper_ctrl = float(self.data.ctrl[self._gripper_act_id])
         self._calibrate_payload()
         self.force_mode.reset()
+        self.measured_wrench = np.zeros(6)
         # Entering force mode at rest: let the servos, the weld and the F/T reading settle before time zero.
         zero = np.zeros(6)
         for _ in range(round(self.config.physics.settle_time_s / self.model.opt.timestep)):
@@ -188,20 +191,32 @@ class Ur5eTwin:
         pos, _ = self.tcp_pose_matrix()
         twist = self.tcp_twist()
         target = wrench_for_cycle(self.time_s, pos, twist)
-        v_ref = self.force_mode.update(target, self.tcp_wrench())
+        self.measured_wrench = self.tcp_wrench()
+        v_ref = self.force_mode.update(target, self.measured_wrench)
         mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], self._tcp_id)
         qd_ref = self.force_mode.joint_velocity(self._jac[:, self._arm_dofs], v_ref)
         self.q_ref = np.minimum(np.maximum(self.q_ref + qd_ref * m.opt.timestep, self._q_lo), self._q_hi)
-        d.ctrl[self._act_ids] = self.q_ref
+        # The servo tracks q_ref and qd_ref: kp (q_ref - q) + kv (qd_ref - qd) = kp (q_ref + kv/kp qd_ref - q) - kv qd,
+        # so the velocity feed-forward rides in the setpoint and stays inside the joint torque limits.
+        d.ctrl[self._act_ids] = self.q_ref + self._kv_over_kp * qd_ref
         d.ctrl[self._gripper_act_id] = self._gripper_ctrl
-        # The UR controller compensates gravity and Coriolis forces and feeds the reference velocity forward.
-        d.qfrc_applied[self._arm_dofs] = d.qfrc_bias[self._arm_dofs] + self._kv * qd_ref
+        # The UR controller compensates gravity and Coriolis forces.
+        d.qfrc_applied[self._arm_dofs] = d.qfrc_bias[self._arm_dofs]
         mujoco.mj_step2(m, d)
         self.time_s += m.opt.timestep
 
     def forward(self) -> None:
-        """Recompute every derived quantity (kinematics, sensors) for the current state."""
-        mujoco.mj_forward(self.model, self.data)
+        """Recompute poses and velocities (for observation and rendering) for the current state.
+
+        Forces are not recomputed: the F/T reading is the one the force-mode loop measured last cycle
+        (`measured_wrench`), as on the robot. A full mj_forward here would pair the new joint angles with the
+        previous cycle's servo command and fake a force spike.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_camlight(m, d)
+        mujoco.mj_comVel(m, d)
 
     def is_success(self) -> bool:
         return self.task.is_success(self.model, self.data)

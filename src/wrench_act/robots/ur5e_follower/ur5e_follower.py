@@ -87,19 +87,34 @@ class UR5eFollower(Robot):
     def send_action(self, action: dict[str, Any]) -> dict[str, Any]:
         """Hold `action`'s wrench (N, Nm, base frame at the TCP) until the next call; returns what was accepted."""
         arm = self._require()
-        missing = [name for name in (*WRENCH_NAMES, GRIPPER_NAME) if name not in action]
-        if missing:
+        try:
+            wrench, gripper = self._parse_action(action)
+        except InvalidWrenchError:
             arm.command_wrench(np.zeros(6), float(arm.read_state().gripper_pos))
-            raise InvalidWrenchError(f"action lacks {missing}; expected keys {list(self.action_features)}; holding zero wrench")
-        wrench = np.array([float(action[name]) for name in WRENCH_NAMES])
-        gripper = float(action[GRIPPER_NAME])
-        if not np.isfinite(gripper):
-            arm.command_wrench(np.zeros(6), float(arm.read_state().gripper_pos))
-            raise InvalidWrenchError(f"non-finite gripper command {gripper}; holding zero wrench")
-        accepted = arm.command_wrench(wrench, float(np.clip(gripper, 0.0, 1.0)))
+            raise
+        accepted = arm.command_wrench(wrench, gripper)
         sent = {name: float(v) for name, v in zip(WRENCH_NAMES, accepted, strict=True)}
-        sent[GRIPPER_NAME] = float(np.clip(gripper, 0.0, 1.0))
+        sent[GRIPPER_NAME] = gripper
         return sent
+
+    def _parse_action(self, action: dict[str, Any]) -> tuple[np.ndarray, float]:
+        """The wrench (6,) and gripper command from an action dict, or `InvalidWrenchError` naming the problem."""
+        names = (*WRENCH_NAMES, GRIPPER_NAME)
+        missing = [name for name in names if name not in action]
+        if missing:
+            raise InvalidWrenchError(f"action lacks {missing}; expected keys {list(names)}; holding zero wrench")
+        values = []
+        for name in names:
+            try:
+                value = float(action[name])
+            except (TypeError, ValueError):
+                raise InvalidWrenchError(
+                    f"action[{name!r}] = {action[name]!r} is not a number; holding zero wrench"
+                ) from None
+            if not np.isfinite(value):
+                raise InvalidWrenchError(f"non-finite action[{name!r}] = {value}; holding zero wrench")
+            values.append(value)
+        return np.array(values[:6]), float(np.clip(values[6], 0.0, 1.0))
 
     def disconnect(self) -> None:
         if self.arm is None:

@@ -18,7 +18,7 @@
 
   <visual>
     <headlight diffuse="0.5 0.5 0.5" ambient="0.35 0.35 0.35" specular="0 0 0"/>
-    <quality shadowsize="0"/>
+    <quality shadowsize="0" offsamples="0"/>
     <global offwidth="640" offheight="480" azimuth="150" elevation="-25"/>
   </visual>
 
