@@ -28,6 +28,9 @@ class AdmittanceParams:
     ft_cutoff_hz: float = 60.0
     # Damped-least-squares regularisation of the Jacobian inverse (m, rad).
     dls_lambda: float = 0.01
+    # The inverse is recomputed once any joint moved this far since the last one (rad): between recomputations
+    # the Jacobian changes by well under 0.1 %.
+    jacobian_refresh_rad: float = 1e-3
 
 
 @dataclass
@@ -65,5 +68,11 @@ class ForceModeController:
     def joint_velocity(self, jacobian: np.ndarray, reference_twist: np.ndarray) -> np.ndarray:
         """Joint velocities (rad/s) realising a TCP twist: damped least squares on the 6 x 6 TCP Jacobian."""
         jjt = jacobian @ jacobian.T
-        jjt[np.diag_indices(6)] += self.params.dls_lambda**2
+        jjt.flat[::7] += self.params.dls_lambda**2
         return jacobian.T @ np.linalg.solve(jjt, reference_twist)
+
+    def dls_inverse(self, jacobian: np.ndarray) -> np.ndarray:
+        """The damped-least-squares inverse J^T (J J^T + lambda^2 I)^-1 (6 x 6)."""
+        jjt = jacobian @ jacobian.T
+        jjt.flat[::7] += self.params.dls_lambda**2
+        return jacobian.T @ np.linalg.inv(jjt)

@@ -25,6 +25,7 @@ class TwinLeaderArm:
         self._pose = np.zeros(6)
         self._twist = np.zeros(6)
         self._episode = -1
+        self._follower_state: ArmState | None = None
 
     @property
     def is_connected(self) -> bool:
@@ -40,7 +41,9 @@ class TwinLeaderArm:
         return registry.find_follower(self.twin_id)
 
     def read_follower_state(self) -> ArmState:
-        return self.follower().read_state()
+        """The follower's state, as the leader reads it from the follower controller (kept for `read_state`)."""
+        self._follower_state = self.follower().read_state()
+        return self._follower_state
 
     def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
         self._pose = np.asarray(tcp_pose, dtype=float).copy()
@@ -54,7 +57,8 @@ class TwinLeaderArm:
         if twin.episode_index != self._episode:
             self._episode = twin.episode_index
             self.operator.reset()
-        state = follower.read_state()
+        state = self._follower_state if self._follower_state is not None else follower.read_state()
+        self._follower_state = None
         self._twist = state.tcp_twist
         obs = OperatorInput(
             time_s=twin.time_s,

@@ -73,6 +73,8 @@ class Ur5eTwin:
         self._ft_torque_adr = m.sensor_adr[m.sensor("ft_torque").id]
         self._home_key_id = m.key("home").id
         self._jac = np.zeros((6, m.nv))  # rows: linear (3), angular (3)
+        self._jac_q: np.ndarray | None = None
+        self._jac_refresh_rad = self.config.physics.admittance.jacobian_refresh_rad
         dofs = self._dof_adr
         contiguous = np.array_equal(dofs, np.arange(dofs[0], dofs[0] + 6))
         self._arm_dofs = slice(int(dofs[0]), int(dofs[0]) + 6) if contiguous else dofs
@@ -95,6 +97,7 @@ class Ur5eTwin:
         self._gripper_ctrl = float(self.data.ctrl[self._gripper_act_id])
         self._calibrate_payload()
         self.force_mode.reset()
+        self._jac_q = None
         self.measured_wrench = np.zeros(6)
         # Entering force mode at rest: let the servos, the weld and the F/T reading settle before time zero.
         zero = np.zeros(6)
@@ -193,8 +196,12 @@ class Ur5eTwin:
         target = wrench_for_cycle(self.time_s, pos, twist)
         self.measured_wrench = self.tcp_wrench()
         v_ref = self.force_mode.update(target, self.measured_wrench)
-        mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], self._tcp_id)
-        qd_ref = self.force_mode.joint_velocity(self._jac[:, self._arm_dofs], v_ref)
+        q = d.qpos[self._qpos_adr]
+        if self._jac_q is None or np.abs(q - self._jac_q).max() > self._jac_refresh_rad:
+            mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], self._tcp_id)
+            self._jac_inv = self.force_mode.dls_inverse(self._jac[:, self._arm_dofs])
+            self._jac_q = q.copy()
+        qd_ref = self._jac_inv @ v_ref
         self.q_ref = np.minimum(np.maximum(self.q_ref + qd_ref * m.opt.timestep, self._q_lo), self._q_hi)
         # The servo tracks q_ref and qd_ref: kp (q_ref - q) + kv (qd_ref - qd) = kp (q_ref + kv/kp qd_ref - q) - kv qd,
         # so the velocity feed-forward rides in the setpoint and stays inside the joint torque limits.
