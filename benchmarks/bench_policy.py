@@ -58,7 +58,9 @@ def bench_inference(height: int, width: int, runs: int, warmup: int, device: str
 def bench_training(height: int, width: int, batch_size: int, steps: int, warmup: int, device: str) -> list[float]:
     policy = _policy(height, width, device).train()
     cfg = policy.config
-    optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=cfg.optimizer_lr, weight_decay=cfg.optimizer_weight_decay)
+    optimizer = torch.optim.AdamW(
+        policy.get_optim_params(), lr=cfg.optimizer_lr, weight_decay=cfg.optimizer_weight_decay
+    )
     batch = _observation(policy, batch_size, device)
     batch["action"] = torch.randn(batch_size, cfg.chunk_size, 7, device=device)
     batch["action_is_pad"] = torch.zeros(batch_size, cfg.chunk_size, dtype=torch.bool, device=device)

@@ -152,6 +152,9 @@ def test_config_defaults_describe_50hz_wrench_control_with_three_cameras() -> No
         assert getattr(cfg, name) == getattr(act, name), name
 
 
+_MEAN_STD_ALL = {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ACTION": "MEAN_STD"}
+
+
 @pytest.mark.parametrize(
     ("overrides", "error", "match"),
     [
@@ -160,10 +163,13 @@ def test_config_defaults_describe_50hz_wrench_control_with_three_cameras() -> No
         ({"control_fps": 0}, ValueError, "control_fps"),
         ({"dim_model": 100, "n_heads": 8}, ValueError, "divisible"),
         ({"normalization_mapping": {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD"}}, ValueError, "ACTION"),
-        ({"normalization_mapping": {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ACTION": "L2"}}, ValueError, "ACTION"),
-        ({"normalization_mapping": {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ACTION": "MEAN_STD", "FOO": "MEAN_STD"}}, ValueError, "FOO"),
+        ({"normalization_mapping": {**_MEAN_STD_ALL, "ACTION": "L2"}}, ValueError, "ACTION"),
+        ({"normalization_mapping": {**_MEAN_STD_ALL, "FOO": "MEAN_STD"}}, ValueError, "FOO"),
         (
-            {"pretrained_backbone_weights": "ResNet18_Weights.IMAGENET1K_V1", "pretrained_backbone_weights_path": "r.pth"},
+            {
+                "pretrained_backbone_weights": "ResNet18_Weights.IMAGENET1K_V1",
+                "pretrained_backbone_weights_path": "r.pt",
+            },
             ValueError,
             "not both",
         ),
@@ -216,9 +222,10 @@ def test_feature_layout_other_than_the_wrench_setting_is_rejected_unless_disable
     two_cams = {k: v for k, v in inputs.items() if not k.endswith("wrist")}
     with pytest.raises(ValueError, match="cameras"):
         WrenchACTPolicy(WrenchACTConfig(device="cpu", input_features=two_cams, output_features=outputs, **SMALL))
-    WrenchACTPolicy(
-        WrenchACTConfig(device="cpu", input_features=two_cams, output_features=six_d, check_feature_layout=False, **SMALL)
+    unchecked = WrenchACTConfig(
+        device="cpu", input_features=two_cams, output_features=six_d, check_feature_layout=False, **SMALL
     )
+    WrenchACTPolicy(unchecked)
 
     dataset_features = {
         "action": {"names": list(WRENCH_ACTION_NAMES)},
@@ -257,7 +264,7 @@ def test_training_config_files_parse_to_the_documented_settings() -> None:
 
     smoke = TrainPipelineConfig.from_pretrained(str(SMOKE_CONFIG), cli_args=["--dataset.repo_id=local/x"])
     assert isinstance(smoke.policy, WrenchACTConfig)
-    assert (smoke.steps, smoke.batch_size, smoke.policy.device) == (200, 8, "cpu")
+    assert (smoke.steps, smoke.batch_size, smoke.policy.device) == (300, 8, "cpu")
     assert smoke.policy.push_to_hub is False and smoke.dataset.video_backend == "pyav"
 
     paper = TrainPipelineConfig.from_pretrained(str(PAPER_CONFIG), cli_args=["--policy.device=cpu"])

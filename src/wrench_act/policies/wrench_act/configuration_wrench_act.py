@@ -5,8 +5,6 @@ Registering happens on import (`@PreTrainedConfig.register_subclass("wrench_act"
 sibling `processor_wrench_act` module by replacing `configuration_` in this module's name.
 """
 
-from __future__ import annotations
-
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -135,7 +133,8 @@ class WrenchACTConfig(ACTConfig):
         unknown = sorted(set(self.normalization_mapping) - valid_keys)
         if unknown:
             raise ValueError(
-                f"`normalization_mapping` has unknown feature types {unknown}; expected keys among {sorted(valid_keys)}."
+                f"`normalization_mapping` has unknown feature types {unknown}; expected keys among "
+                f"{sorted(valid_keys)}."
             )
         missing = [key for key in _REQUIRED_NORM_KEYS if key not in self.normalization_mapping]
         if missing:

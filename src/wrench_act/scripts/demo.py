@@ -1,0 +1,176 @@
+"""`wrench-act-demo`: the main job on the twin, from nothing to an evaluated wrench policy.
+
+1. generate scripted bilateral demonstrations (`wrench-act-generate`),
+2. train `wrench_act` with stock `lerobot-train`,
+3. evaluate it with stock `lerobot-eval` on `wrench_act_sim` at 50 Hz,
+4. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
+   everything is, and write `report.md`.
+
+The defaults finish within about 30 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
+`--train-steps`, `--device cuda`, ...), not code changes.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from wrench_act.scripts.generate import GenerateConfig, generate
+from wrench_act.stats import wilson_interval
+
+CONFIGS = Path(__file__).resolve().parents[3] / "configs"
+BIN = Path(sys.executable).parent
+
+
+def _run(cmd: list[str], log_path: Path) -> None:
+    """Run a stock LeRobot CLI, streaming its output to a log file; raise with the log's tail on failure."""
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "HF_HUB_OFFLINE": "1"}
+    with log_path.open("w") as log:
+        proc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+    if proc.returncode != 0:
+        tail = "\n".join(log_path.read_text().splitlines()[-40:])
+        raise RuntimeError(f"{Path(cmd[0]).name} failed (exit {proc.returncode}); log {log_path}:\n{tail}")
+
+
+def _device(requested: str) -> str:
+    if requested != "auto":
+        return requested
+    import torch
+
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="wrench-act-demo", description=__doc__.splitlines()[0])
+    p.add_argument("--output-dir", type=Path, default=Path("outputs/demo"))
+    p.add_argument("--task", default="peg_insertion")
+    p.add_argument("--episodes", type=int, default=40, help="scripted demonstrations to generate")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--camera-height", type=int, default=96)
+    p.add_argument("--camera-width", type=int, default=128)
+    p.add_argument("--train-config", type=Path, default=CONFIGS / "train_wrench_act_cpu_smoke.json")
+    p.add_argument("--train-steps", type=int, default=1500)
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--device", default="auto", help="cpu, cuda or auto")
+    p.add_argument("--eval-episodes", type=int, default=20)
+    p.add_argument("--eval-seed", type=int, default=100_000, help="evaluation scenes never seen in training")
+    p.add_argument(
+        "--n-action-steps",
+        type=int,
+        default=10,
+        help="actions executed per inference at eval (1 = re-infer every 20 ms step as in the paper)",
+    )
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    out = args.output_dir.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    device = _device(args.device)
+    dataset_root = out / "dataset"
+    train_dir = out / "train"
+    eval_dir = out / "eval"
+    episode_log = eval_dir / "episodes.jsonl"
+    timings: dict[str, float] = {}
+    repo_id = f"local/{args.task}_bilateral_wrench"
+
+    t = time.perf_counter()
+    print(f"[1/3] generating {args.episodes} scripted bilateral demonstrations of {args.task} ...", flush=True)
+    generate(
+        GenerateConfig(
+            repo_id=repo_id,
+            root=dataset_root,
+            task=args.task,
+            num_episodes=args.episodes,
+            seed=args.seed,
+            camera_height=args.camera_height,
+            camera_width=args.camera_width,
+        )
+    )
+    timings["generate_s"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
+    if checkpoint.exists():
+        print(f"[2/3] reusing the trained policy at {checkpoint}", flush=True)
+    else:
+        print(f"[2/3] training wrench_act for {args.train_steps} steps on {device} (lerobot-train) ...", flush=True)
+        _run(
+            [
+                str(BIN / "lerobot-train"),
+                f"--config_path={args.train_config}",
+                f"--dataset.repo_id={repo_id}",
+                f"--dataset.root={dataset_root}",
+                f"--steps={args.train_steps}",
+                f"--save_freq={args.train_steps}",
+                f"--batch_size={args.batch_size}",
+                f"--policy.device={device}",
+                f"--output_dir={train_dir}",
+            ],
+            out / "train.log",
+        )
+    timings["train_s"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    print(f"[3/3] evaluating {args.eval_episodes} episodes with lerobot-eval at 50 Hz ...", flush=True)
+    if episode_log.exists():
+        episode_log.unlink()
+    _run(
+        [
+            str(BIN / "lerobot-eval"),
+            f"--policy.path={checkpoint}",
+            f"--policy.device={device}",
+            f"--policy.n_action_steps={args.n_action_steps}",
+            "--env.type=wrench_act_sim",
+            f"--env.task={args.task}",
+            f"--env.camera_height={args.camera_height}",
+            f"--env.camera_width={args.camera_width}",
+            f"--env.episode_log={episode_log}",
+            f"--eval.n_episodes={args.eval_episodes}",
+            "--eval.batch_size=1",
+            f"--seed={args.eval_seed}",
+            f"--output_dir={eval_dir}",
+        ],
+        out / "eval.log",
+    )
+    timings["eval_s"] = time.perf_counter() - t
+    report = summarize(out, dataset_root, checkpoint, eval_dir, episode_log, timings, args)
+    print(report)
+
+
+def summarize(out: Path, dataset_root: Path, checkpoint: Path, eval_dir: Path, episode_log: Path,
+              timings: dict[str, float], args: argparse.Namespace) -> str:
+    """Success rate with its 95 % Wilson interval and the median p99 contact force; also written to report.md."""
+    import numpy as np
+
+    episodes = [json.loads(line) for line in episode_log.read_text().splitlines() if line.strip()]
+    n = len(episodes)
+    successes = sum(e["success"] for e in episodes)
+    lo, hi = wilson_interval(successes, n)
+    p99 = np.median([e["p99_force_n"] for e in episodes])
+    videos = sorted(str(p) for p in (eval_dir / "videos").rglob("*.mp4"))
+    lines = [
+        f"# wrench-act demo: {args.task}",
+        "",
+        f"- success rate: {successes}/{n} = {100 * successes / n:.0f} % (95 % Wilson CI {100 * lo:.0f}-{100 * hi:.0f} %)",
+        f"- median 99th-percentile TCP contact force: {p99:.1f} N",
+        f"- demonstrations: {args.episodes} scripted bilateral episodes, {dataset_root}",
+        f"- policy: wrench_act, {args.train_steps} steps, batch {args.batch_size}, checkpoint {checkpoint}",
+        f"- evaluation: lerobot-eval, {n} episodes at 50 Hz, {args.n_action_steps} actions per inference, "
+        f"seeds from {args.eval_seed}; {eval_dir / 'eval_info.json'}",
+        f"- per-episode contact forces: {episode_log}",
+        f"- videos: {videos[0] if videos else 'none'}{' (+%d more)' % (len(videos) - 1) if len(videos) > 1 else ''}",
+        f"- wall time: generate {timings['generate_s']:.0f} s, train {timings['train_s']:.0f} s, "
+        f"eval {timings['eval_s']:.0f} s",
+    ]
+    report = "\n".join(lines) + "\n"
+    (out / "report.md").write_text(report)
+    return report + f"\nreport: {out / 'report.md'}"
+
+
+if __name__ == "__main__":
+    main()
