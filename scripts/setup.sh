@@ -10,7 +10,7 @@ STAMP="$VENV/.wrench_act_setup"
 
 find_python() {
   local candidate
-  for candidate in python3.14 python3.13 python3.12 python3; do
+  for candidate in python3.12 python3.13 python3.14 python3; do
     if command -v "$candidate" >/dev/null 2>&1 &&
       "$candidate" -c 'import sys; sys.exit(0 if sys.version_info >= (3, 12) else 1)' 2>/dev/null; then
       command -v "$candidate"
