@@ -19,7 +19,7 @@ find_python() {
   done
   # pyenv machines: the interpreter exists but is not the global default.
   if command -v pyenv >/dev/null 2>&1; then
-    for candidate in $(pyenv versions --bare 2>/dev/null | grep -E '^3\.(1[2-9])' | sort -rV); do
+    for candidate in $(pyenv versions --bare 2>/dev/null | grep -E '^3\.(1[2-9])' | sort -V); do
       if PYENV_VERSION="$candidate" python3 -c 'import sys; sys.exit(0 if sys.version_info >= (3, 12) else 1)' 2>/dev/null; then
         PYENV_VERSION="$candidate" python3 -c 'import sys; print(sys.executable)'
         return 0
