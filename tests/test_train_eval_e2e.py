@@ -1,0 +1,125 @@
+"""End to end, offline: generate -> stock lerobot-train -> stock lerobot-eval / lerobot-rollout on the twin."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.cli import run_cli
+
+pytestmark = pytest.mark.slow
+H, W = 32, 48
+# A small ACT (same architecture, smaller sizes) so that training and 50 Hz evaluation take seconds here.
+TINY_ACT = [
+    "--policy.dim_model=64",
+    "--policy.n_heads=2",
+    "--policy.dim_feedforward=128",
+    "--policy.n_encoder_layers=1",
+    "--policy.n_vae_encoder_layers=1",
+    "--policy.chunk_size=10",
+    "--policy.n_action_steps=5",
+]
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("pipeline")
+    root = tmp / "dataset"
+    gen = run_cli(
+        "wrench-act-generate", "--repo-id=local/pipe", f"--root={root}", "--num-episodes=2",
+        f"--camera-height={H}", f"--camera-width={W}", "--vcodec=h264",
+    )
+    assert gen.returncode == 0, gen.stdout[-3000:]
+    train = run_cli(
+        "lerobot-train",
+        "--policy.type=wrench_act",
+        *TINY_ACT,
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--dataset.repo_id=local/pipe",
+        f"--dataset.root={root}",
+        "--steps=3",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_freq=3",
+        "--log_freq=1",
+        "--env_eval_freq=0",
+        "--wandb.enable=false",
+        f"--output_dir={tmp / 'train'}",
+    )
+    assert train.returncode == 0, train.stdout[-3000:]
+    assert "Traceback" not in train.stdout
+    return tmp / "train" / "checkpoints" / "last" / "pretrained_model"
+
+
+def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces(checkpoint: Path, tmp_path: Path) -> None:
+    log = tmp_path / "episodes.jsonl"
+    proc = run_cli(
+        "lerobot-eval",
+        f"--policy.path={checkpoint}",
+        "--policy.device=cpu",
+        "--env.type=wrench_act_sim",
+        "--env.task=peg_insertion",
+        f"--env.camera_height={H}",
+        f"--env.camera_width={W}",
+        "--env.episode_length=25",
+        f"--env.episode_log={log}",
+        "--eval.n_episodes=1",
+        "--eval.batch_size=1",
+        f"--output_dir={tmp_path / 'eval'}",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout
+    info = json.loads((tmp_path / "eval" / "eval_info.json").read_text())
+    assert info["overall"]["n_episodes"] == 1
+    assert 0.0 <= info["overall"]["pc_success"] <= 100.0
+    (episode,) = [json.loads(line) for line in log.read_text().splitlines()]
+    assert episode["steps"] == 25 and episode["task"] == "peg_insertion"
+    assert episode["p99_force_n"] >= 0.0 and episode["max_force_n"] >= episode["p99_force_n"]
+    videos = list((tmp_path / "eval" / "videos").rglob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 1000
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="lerobot 0.6.1 lerobot-rollout keeps only robot features named *.pos / *.vel "
+    "(lerobot/rollout/context.py, observation_features_hw and action_features_hw), so it drops the wrench action "
+    "and 18 of the 19 state values; strict so that this test says when upstream lifts the filter",
+)
+def test_lerobot_rollout_drives_the_follower_twin_with_the_checkpoint(checkpoint: Path) -> None:
+    proc = run_cli(
+        "lerobot-rollout",
+        "--robot.type=ur5e_follower",
+        f"--robot.camera_height={H}",
+        f"--robot.camera_width={W}",
+        f"--policy.path={checkpoint}",
+        "--policy.device=cpu",
+        "--fps=50",
+        "--duration=1",
+        "--task=Insert the peg into the hole.",
+        "--return_to_initial_position=false",
+        "--play_sounds=false",
+        timeout_s=300,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout
+
+
+def test_lerobot_rollout_failure_is_a_clear_error_that_leaves_zero_wrench(checkpoint: Path) -> None:
+    """Until upstream keeps our features, rollout must fail loudly and safely, not drive the arm with a stale wrench."""
+    proc = run_cli(
+        "lerobot-rollout",
+        "--robot.type=ur5e_follower",
+        f"--robot.camera_height={H}",
+        f"--robot.camera_width={W}",
+        f"--policy.path={checkpoint}",
+        "--policy.device=cpu",
+        "--fps=50",
+        "--duration=1",
+        "--return_to_initial_position=false",
+        "--play_sounds=false",
+        timeout_s=300,
+    )
+    assert proc.returncode != 0
+    assert "InvalidWrenchError" in proc.stdout and "holding zero wrench" in proc.stdout
+    assert "force mode stopped" in proc.stdout
