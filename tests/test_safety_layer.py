@@ -162,7 +162,7 @@ def test_fresh_target_is_held_with_damping() -> None:
     twist = np.array([0.05, -0.02, 0.01, 0.1, 0.0, -0.2])
     target = np.array([5.0, 0.0, -3.0, 0.0, 0.2, 0.0])
     loop.set_target(target, now_s=1.0)
-    out = loop.tick(1.05, INSIDE, twist)  # 50 ms old: within the 0.1 s timeout
+    out = loop.tick(1.05, INSIDE, np.eye(3), twist)  # 50 ms old: within the 0.1 s timeout
     np.testing.assert_allclose(out, target - KD * twist)
     assert not loop.last_report.watchdog_tripped
 
@@ -171,32 +171,32 @@ def test_watchdog_stale_target_leaves_only_damping() -> None:
     loop = WrenchCommandLoop(SafetyLimits(), WrenchLawGains())
     twist = np.array([0.05, -0.02, 0.01, 0.1, 0.0, -0.2])
     loop.set_target(np.array([8.0, 0.0, 0.0, 0.0, 0.0, 0.5]), now_s=1.0)
-    out = loop.tick(1.15, INSIDE, twist)  # 150 ms old: stale
+    out = loop.tick(1.15, INSIDE, np.eye(3), twist)  # 150 ms old: stale
     np.testing.assert_allclose(out, -KD * twist)
     assert loop.last_report.watchdog_tripped
     # A new target revives the loop.
     loop.set_target(np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]), now_s=1.2)
-    np.testing.assert_allclose(loop.tick(1.21, INSIDE, AT_REST), [1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(loop.tick(1.21, INSIDE, np.eye(3), AT_REST), [1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     assert not loop.last_report.watchdog_tripped
 
 
 def test_watchdog_timeout_is_configurable() -> None:
     loop = WrenchCommandLoop(SafetyLimits(watchdog_timeout_s=0.5), WrenchLawGains())
     loop.set_target(np.array([8.0, 0.0, 0.0, 0.0, 0.0, 0.0]), now_s=0.0)
-    np.testing.assert_allclose(loop.tick(0.3, INSIDE, AT_REST)[0], 8.0)
-    np.testing.assert_allclose(loop.tick(0.6, INSIDE, AT_REST), 0.0)
+    np.testing.assert_allclose(loop.tick(0.3, INSIDE, np.eye(3), AT_REST)[0], 8.0)
+    np.testing.assert_allclose(loop.tick(0.6, INSIDE, np.eye(3), AT_REST), 0.0)
 
 
 def test_loop_without_any_target_commands_only_damping() -> None:
     loop = WrenchCommandLoop(SafetyLimits(), WrenchLawGains())
     twist = np.array([0.01, 0.0, -0.03, 0.0, 0.2, 0.0])
-    np.testing.assert_allclose(loop.tick(0.0, INSIDE, twist), -KD * twist)
+    np.testing.assert_allclose(loop.tick(0.0, INSIDE, np.eye(3), twist), -KD * twist)
 
 
 def test_loop_output_passes_the_safety_layer() -> None:
     loop = WrenchCommandLoop(SafetyLimits(), WrenchLawGains())
     loop.set_target(np.array([100.0, 0.0, 0.0, 0.0, 0.0, 50.0]), now_s=0.0)
-    out = loop.tick(0.01, INSIDE, AT_REST)
+    out = loop.tick(0.01, INSIDE, np.eye(3), AT_REST)
     np.testing.assert_allclose(out, [30.0, 0.0, 0.0, 0.0, 0.0, 3.0])
     assert loop.last_report.clipped
     np.testing.assert_allclose(loop.last_command, out)
@@ -255,7 +255,7 @@ def test_invalid_target_raises_and_leaves_held_target_zero(bad) -> None:
         loop.set_target(bad, now_s=0.02)
     twist = np.array([0.05, 0.0, -0.02, 0.0, 0.0, 0.1])
     # Well within the watchdog timeout of the previous target: the old target must not survive the bad one.
-    out = loop.tick(0.03, INSIDE, twist)
+    out = loop.tick(0.03, INSIDE, np.eye(3), twist)
     np.testing.assert_allclose(out, -KD * twist)
     assert np.all(np.isfinite(loop.last_command))
 

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinConfig, TwinPhysics
@@ -37,6 +38,8 @@ class FollowerBackendSpec:
     wrench_law: WrenchLawGains
     twin_physics: TwinPhysics
     robot_ip: str = ""
+    action_space: str = "wrench"
+    impedance: ImpedanceGains | None = None
 
 
 def check_backend(backend: str) -> None:
@@ -62,7 +65,14 @@ def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict
         force_mode=spec.force_mode,
         physics=spec.twin_physics,
     )
-    arm = TwinFollowerArm(twin_config, spec.safety, spec.wrench_law, twin_id=spec.twin_id)
+    arm = TwinFollowerArm(
+        twin_config,
+        spec.safety,
+        spec.wrench_law,
+        twin_id=spec.twin_id,
+        action_space=spec.action_space,
+        impedance=spec.impedance,
+    )
     return arm, {name: TwinCamera(arm, name) for name in CAMERA_NAMES}
 
 

@@ -7,6 +7,8 @@ GRIPPER_NAME = "gripper.pos"  # 0 open .. 1 closed
 STATE_NAMES = POSE_NAMES + TWIST_NAMES + FT_NAMES + (GRIPPER_NAME,)  # the 19 state values
 WRENCH_NAMES = ("wrench.fx", "wrench.fy", "wrench.fz", "wrench.tx", "wrench.ty", "wrench.tz")  # N, Nm
 WRENCH_ACTION_NAMES = WRENCH_NAMES + (GRIPPER_NAME,)  # the 7-D wrench action
+POSE_ACTION_NAMES = POSE_NAMES + (GRIPPER_NAME,)  # the 7-D pose action (VR-style baseline): m, rad, 0..1
+ACTION_SPACES = ("wrench", "pose")
 CAMERA_NAMES = ("top", "side", "wrist")
 
 
@@ -20,3 +22,16 @@ def camera_features(height: int, width: int) -> dict[str, tuple[int, int, int]]:
 
 def wrench_action_features() -> dict[str, type]:
     return dict.fromkeys(WRENCH_ACTION_NAMES, float)
+
+
+def action_names(action_space: str) -> tuple[str, ...]:
+    """The 7 action feature names of `action_space` ("wrench" or "pose")."""
+    if action_space == "wrench":
+        return WRENCH_ACTION_NAMES
+    if action_space == "pose":
+        return POSE_ACTION_NAMES
+    raise ValueError(f"unknown action_space {action_space!r}; available: {list(ACTION_SPACES)}")
+
+
+def action_features(action_space: str) -> dict[str, type]:
+    return dict.fromkeys(action_names(action_space), float)

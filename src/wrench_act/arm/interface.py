@@ -63,6 +63,12 @@ class ForceModeArm(Protocol):
         Raises `InvalidWrenchError` on malformed or non-finite input and then holds zero wrench.
         """
 
+    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
+        """Pose action space: hold a TCP pose target (6,) executed by the Cartesian impedance law on force mode."""
+
+    def clear_target(self) -> None:
+        """Drop the held target: from the next cycle force mode holds zero wrench, damped to rest."""
+
     def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
         """Track a TCP pose (6,) (the leader mirroring the follower)."""
 

@@ -9,8 +9,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains, damped_wrench
+from wrench_act.errors import InvalidWrenchError
 from wrench_act.safety import SafetyLimits, SafetyReport, WrenchSafetyLayer, check_wrench
+from wrench_act.spatial import rotation_error, rotvec_to_matrix
 
 
 @dataclass
@@ -49,13 +52,62 @@ class WrenchCommandLoop:
         self._target_clipped = False
         self._target_time_s = -np.inf
 
-    def tick(self, now_s: float, tcp_position_m: np.ndarray, tcp_twist: np.ndarray) -> np.ndarray:
-        """The wrench (6,) to send to force mode this cycle, base frame at the TCP."""
+    def tick(self, now_s: float, tcp_position_m: np.ndarray, tcp_rotation: np.ndarray, tcp_twist: np.ndarray) -> np.ndarray:
+        """The wrench (6,) to send to force mode this cycle, base frame at the TCP (`tcp_rotation` unused)."""
         stale = self._layer.is_stale(now_s - self._target_time_s)
         held = np.zeros(6) if stale else self._target
         wrench = damped_wrench(held, tcp_twist, self._kd)
         safe, report = self._layer.filter(wrench, tcp_position_m, tcp_twist)
         report.watchdog_tripped = stale
         report.clipped = report.clipped or (self._target_clipped and not stale)
+        self.last_report, self.last_command = report, safe
+        return safe
+
+
+@dataclass
+class PoseCommandLoop:
+    """Pose actions on top of force mode: each cycle w = Kp (x_des - x) + Kd (xdot_des - xdot), then the same
+    safety layer. xdot_des is the rate of change of successive targets. A stale target leaves only -Kd xdot."""
+
+    limits: SafetyLimits = field(default_factory=SafetyLimits)
+    gains: ImpedanceGains = field(default_factory=ImpedanceGains)
+
+    def __post_init__(self) -> None:
+        self._layer = WrenchSafetyLayer(self.limits)
+        self._kp, self._kd = self.gains.kp, self.gains.kd
+        self.clear()
+        self.last_report = SafetyReport()
+        self.last_command = np.zeros(6)
+
+    def clear(self) -> None:
+        self._pos_des: np.ndarray | None = None
+        self._rot_des: np.ndarray | None = None
+        self._twist_des = np.zeros(6)
+        self._target_time_s = -np.inf
+
+    def set_target(self, pose: np.ndarray, now_s: float) -> np.ndarray:
+        """Accept a TCP pose target (6,) (m, rotation vector rad, base frame); returns it."""
+        arr = np.asarray(pose, dtype=float)
+        if arr.shape != (6,) or not np.all(np.isfinite(arr)):
+            self.clear()
+            raise InvalidWrenchError(f"a pose target has 6 finite values (m, rad), got {arr.tolist()}; holding zero wrench")
+        rot = rotvec_to_matrix(arr[3:])
+        dt = now_s - self._target_time_s
+        if self._pos_des is not None and 0.0 < dt <= self.limits.watchdog_timeout_s:
+            self._twist_des = np.concatenate([(arr[:3] - self._pos_des) / dt, rotation_error(rot, self._rot_des) / dt])
+        else:
+            self._twist_des = np.zeros(6)
+        self._pos_des, self._rot_des, self._target_time_s = arr[:3].copy(), rot, now_s
+        return arr.copy()
+
+    def tick(self, now_s: float, tcp_position_m: np.ndarray, tcp_rotation: np.ndarray, tcp_twist: np.ndarray) -> np.ndarray:
+        stale = self._pos_des is None or self._layer.is_stale(now_s - self._target_time_s)
+        if stale:
+            wrench = -self._kd * tcp_twist
+        else:
+            error = np.concatenate([self._pos_des - tcp_position_m, rotation_error(self._rot_des, tcp_rotation)])
+            wrench = self._kp * error + self._kd * (self._twist_des - tcp_twist)
+        safe, report = self._layer.filter(wrench, tcp_position_m, tcp_twist)
+        report.watchdog_tripped = stale and self._pos_des is not None
         self.last_report, self.last_command = report, safe
         return safe

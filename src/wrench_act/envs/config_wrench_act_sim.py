@@ -7,8 +7,9 @@ from lerobot.configs.types import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
-from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, action_names
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.sim.tasks import TASKS
@@ -19,13 +20,15 @@ ENV_TYPE = "wrench_act_sim"
 @EnvConfig.register_subclass(ENV_TYPE)
 @dataclass
 class WrenchActSimEnvConfig(EnvConfig):
-    """Observations are exactly `ur5e_follower`'s dataset features; the action is its 7-D wrench action.
+    """Observations are exactly `ur5e_follower`'s dataset features; the action is its 7-D action: the wrench
+    (`action_space="wrench"`, default) or a TCP pose executed by the impedance law (`action_space="pose"`).
 
     Camera sizes must match the dataset the policy was trained on (`--env.camera_height/width`).
     """
 
     task: str | None = "peg_insertion"
     fps: int = 50
+    action_space: str = "wrench"
     camera_height: int = 240
     camera_width: int = 320
     # Camera whose image `render()` returns for lerobot-eval's videos.
@@ -37,6 +40,7 @@ class WrenchActSimEnvConfig(EnvConfig):
     force_mode: ForceModeSettings = field(default_factory=ForceModeSettings)
     safety: SafetyLimits = field(default_factory=SafetyLimits)
     wrench_law: WrenchLawGains = field(default_factory=WrenchLawGains)
+    impedance: ImpedanceGains = field(default_factory=ImpedanceGains)
     twin_physics: TwinPhysics = field(default_factory=TwinPhysics)
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
@@ -51,7 +55,7 @@ class WrenchActSimEnvConfig(EnvConfig):
                 f"fps={self.fps} disagrees with twin_physics.control_period_s={self.twin_physics.control_period_s}"
             )
         self.features = {
-            "action": PolicyFeature(type=FeatureType.ACTION, shape=(len(WRENCH_ACTION_NAMES),)),
+            "action": PolicyFeature(type=FeatureType.ACTION, shape=(len(action_names(self.action_space)),)),
             "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(len(STATE_NAMES),)),
         }
         self.features_map = {"action": "action", "agent_pos": "observation.state"}

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from wrench_act.envs.config_wrench_act_sim import WrenchActSimEnvConfig
-from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, action_names
 from wrench_act.observation import state_vector
 from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.follower_arm import TwinFollowerArm
@@ -34,7 +34,8 @@ class WrenchActSimEnv(gym.Env):
                 ),
             }
         )
-        self.action_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(WRENCH_ACTION_NAMES),), dtype=np.float32)
+        self._action_names = action_names(config.action_space)
+        self.action_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(self._action_names),), dtype=np.float32)
         twin_config = TwinConfig(
             task=config.task,
             seed=0,
@@ -43,7 +44,14 @@ class WrenchActSimEnv(gym.Env):
             force_mode=config.force_mode,
             physics=config.twin_physics,
         )
-        self._arm = TwinFollowerArm(twin_config, config.safety, config.wrench_law, twin_id=f"env-{id(self)}")
+        self._arm = TwinFollowerArm(
+            twin_config,
+            config.safety,
+            config.wrench_law,
+            twin_id=f"env-{id(self)}",
+            action_space=config.action_space,
+            impedance=config.impedance,
+        )
         self._arm.connect()
         self.task_description = self._arm.twin.task.description
         self.task = self._arm.twin.task.description
@@ -71,9 +79,13 @@ class WrenchActSimEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         action = np.asarray(action, dtype=float).reshape(-1)
-        if action.shape != (len(WRENCH_ACTION_NAMES),):
-            raise ValueError(f"wrench_act_sim takes a 7-D action {WRENCH_ACTION_NAMES}, got shape {action.shape}")
-        self._arm.command_wrench(action[:6], float(np.clip(action[6], 0.0, 1.0)))
+        if action.shape != (len(self._action_names),):
+            raise ValueError(f"wrench_act_sim takes a 7-D action {self._action_names}, got shape {action.shape}")
+        gripper = float(np.clip(action[6], 0.0, 1.0))
+        if self.config.action_space == "wrench":
+            self._arm.command_wrench(action[:6], gripper)
+        else:
+            self._arm.command_pose(action[:6], gripper)
         self._steps += 1
         obs = self._observation()
         self._success = self._success or self._arm.twin.is_success()

@@ -52,7 +52,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--camera-height", type=int, default=96)
     p.add_argument("--camera-width", type=int, default=128)
     p.add_argument("--train-config", type=Path, default=CONFIGS / "train_wrench_act_cpu_smoke.json")
-    p.add_argument("--train-steps", type=int, default=800)
+    p.add_argument("--train-steps", type=int, default=600)
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--device", default="auto", help="cpu, cuda or auto")
     p.add_argument("--eval-episodes", type=int, default=20)

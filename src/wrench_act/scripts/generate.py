@@ -18,6 +18,9 @@ from pathlib import Path
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
+from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
+
+STYLES = ("bilateral", "vr")  # bilateral: wrench actions from the leader F/T; vr: pose actions from a VR controller
 
 logger = logging.getLogger(__name__)
 PROGRESS_FILE = "wrench_act_generation.json"
@@ -30,6 +33,8 @@ class GenerateConfig:
     repo_id: str
     root: Path
     task: str = "peg_insertion"
+    # "bilateral" (wrench actions, ur5e_bilateral_leader) or "vr" (pose actions, ur5e_vr_pose).
+    style: str = "bilateral"
     num_episodes: int = 50
     seed: int = 0
     fps: int = 50
@@ -73,9 +78,10 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
     progress = cfg.root / "meta" / PROGRESS_FILE
     if progress.exists():
         state = json.loads(progress.read_text())
-        if state["task"] != cfg.task or state["fps"] != cfg.fps or state["seed"] != cfg.seed:
-            raise ValueError(f"{cfg.root} was generated with {state}; it cannot be resumed with task={cfg.task}, "
-                             f"fps={cfg.fps}, seed={cfg.seed}")
+        wanted = {"task": cfg.task, "fps": cfg.fps, "seed": cfg.seed, "style": cfg.style}
+        found = {key: state.get(key, "bilateral" if key == "style" else None) for key in wanted}
+        if found != wanted:
+            raise ValueError(f"{cfg.root} was generated with {found}; it cannot be resumed with {wanted}")
         dataset = LeRobotDataset.resume(cfg.repo_id, root=cfg.root, rgb_encoder=encoder, streaming_encoding=True)
         return dataset, state
     if cfg.root.exists():
@@ -90,10 +96,11 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
         rgb_encoder=encoder,
         streaming_encoding=True,
     )
-    return dataset, {"task": cfg.task, "fps": cfg.fps, "seed": cfg.seed, "next_attempt": 0, "attempts": []}
+    state = {"task": cfg.task, "style": cfg.style, "fps": cfg.fps, "seed": cfg.seed, "next_attempt": 0, "attempts": []}
+    return dataset, state
 
 
-def _run_episode(robot: UR5eFollower, teleop: UR5eBilateralLeader, dataset, cfg: GenerateConfig, seed: int) -> dict:
+def _run_episode(robot: UR5eFollower, teleop: UR5eBilateralLeader | UR5eVRPose, dataset, cfg: GenerateConfig, seed: int) -> dict:
     """One attempt from a fresh scene; frames go to the dataset buffer. Returns the attempt's record."""
     from lerobot.utils.feature_utils import build_dataset_frame
 
@@ -127,8 +134,11 @@ def generate(cfg: GenerateConfig) -> Path:
     twin_id = f"generate-{time.monotonic_ns()}"
     # Lockstep has no pauses to read as a scene reset; episodes are reset explicitly.
     physics = dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf)
+    if cfg.style not in STYLES:
+        raise ValueError(f"unknown demonstration style {cfg.style!r}; available: {list(STYLES)}")
     robot = UR5eFollower(
         UR5eFollowerConfig(
+            action_space="wrench" if cfg.style == "bilateral" else "pose",
             task=cfg.task,
             seed=cfg.seed,
             camera_height=cfg.camera_height,
@@ -137,13 +147,16 @@ def generate(cfg: GenerateConfig) -> Path:
             twin_physics=physics,
         )
     )
-    teleop = UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=cfg.task, seed=cfg.seed, twin_id=twin_id))
+    if cfg.style == "bilateral":
+        teleop = UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=cfg.task, seed=cfg.seed, twin_id=twin_id))
+    else:
+        teleop = UR5eVRPose(UR5eVRPoseConfig(task=cfg.task, seed=cfg.seed, twin_id=twin_id))
     dataset, state = _open_dataset(cfg, robot)
     teleop.connect()
     robot.connect()
     progress_path = cfg.root / "meta" / PROGRESS_FILE
     t0, sim_s = time.perf_counter(), 0.0
-    bar = tqdm(total=cfg.num_episodes, initial=dataset.num_episodes, desc=f"{cfg.task} demos", unit="ep")
+    bar = tqdm(total=cfg.num_episodes, initial=dataset.num_episodes, desc=f"{cfg.task} {cfg.style} demos", unit="ep")
     try:
         while dataset.num_episodes < cfg.num_episodes:
             attempt = state["next_attempt"]
@@ -173,6 +186,7 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
     p.add_argument("--repo-id", required=True, help="dataset repo id, e.g. local/peg_insertion_bilateral")
     p.add_argument("--root", required=True, type=Path, help="dataset directory (created, or resumed)")
     p.add_argument("--task", default=GenerateConfig.task)
+    p.add_argument("--style", default=GenerateConfig.style, choices=STYLES)
     p.add_argument("--num-episodes", type=int, default=GenerateConfig.num_episodes)
     p.add_argument("--seed", type=int, default=GenerateConfig.seed)
     p.add_argument("--camera-height", type=int, default=GenerateConfig.camera_height)
@@ -186,6 +200,7 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
         repo_id=a.repo_id,
         root=a.root,
         task=a.task,
+        style=a.style,
         num_episodes=a.num_episodes,
         seed=a.seed,
         camera_height=a.camera_height,

@@ -9,7 +9,8 @@ import time
 import numpy as np
 
 from wrench_act.arm.interface import ArmState
-from wrench_act.control.command_loop import WrenchCommandLoop
+from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError
 from wrench_act.safety import SafetyLimits
@@ -28,10 +29,18 @@ class TwinFollowerArm:
         limits: SafetyLimits,
         gains: WrenchLawGains,
         twin_id: str = "default",
+        action_space: str = "wrench",
+        impedance: ImpedanceGains | None = None,
     ) -> None:
         self.config = config
         self.twin_id = twin_id
-        self.loop = WrenchCommandLoop(limits, gains)
+        self.action_space = action_space
+        if action_space == "wrench":
+            self.loop: WrenchCommandLoop | PoseCommandLoop = WrenchCommandLoop(limits, gains)
+        elif action_space == "pose":
+            self.loop = PoseCommandLoop(limits, impedance or ImpedanceGains())
+        else:
+            raise ValueError(f"unknown action_space {action_space!r}; available: ['wrench', 'pose']")
         self.twin: Ur5eTwin | None = None
         self._cycles_per_command = round(config.physics.control_period_s / config.physics.inner_period_s)
         self._last_command_wall_s: float | None = None
@@ -101,11 +110,29 @@ class TwinFollowerArm:
 
     def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
         twin = self._require()
+        if self.action_space != "wrench":
+            # Bad input must still leave the arm safe: zero the pose target too.
+            self.loop.clear()
+            raise ValueError(f"this follower runs the {self.action_space!r} action space; use command_pose")
         accepted = self.loop.set_target(wrench, twin.time_s)
         twin.set_gripper(gripper_pos)
         self.advance(self.config.physics.control_period_s)
         self._last_command_wall_s = time.monotonic()
         return accepted
+
+    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
+        twin = self._require()
+        if self.action_space != "pose":
+            self.loop.clear()
+            raise ValueError(f"this follower runs the {self.action_space!r} action space; use command_wrench")
+        accepted = self.loop.set_target(tcp_pose, twin.time_s)
+        twin.set_gripper(gripper_pos)
+        self.advance(self.config.physics.control_period_s)
+        self._last_command_wall_s = time.monotonic()
+        return accepted
+
+    def clear_target(self) -> None:
+        self.loop.clear()
 
     def advance(self, duration_s: float) -> None:
         """Let `duration_s` of simulated time pass, the force-mode loop running on whatever target is held."""

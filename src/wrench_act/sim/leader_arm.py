@@ -81,6 +81,12 @@ class TwinLeaderArm:
     def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
         raise NotImplementedError("the leader is moved by its operator and servoed to the follower, not force-commanded")
 
+    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
+        raise NotImplementedError("the leader is servoed to the follower; it takes no pose actions")
+
+    def clear_target(self) -> None:
+        """Nothing is held: the leader only mirrors the follower."""
+
     def stop(self) -> None:
         pass
 

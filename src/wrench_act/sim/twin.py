@@ -187,13 +187,14 @@ class Ur5eTwin:
         self._gripper_ctrl = lo + float(np.clip(gripper_pos, 0.0, 1.0)) * (hi - lo)
 
     # --------------------------------------------------------------------------------------------- stepping
-    def step(self, wrench_for_cycle: Callable[[float, np.ndarray, np.ndarray], np.ndarray]) -> None:
-        """One 2 ms force-mode cycle. `wrench_for_cycle(time_s, tcp_pose6, tcp_twist6)` gives the target wrench."""
+    def step(self, wrench_for_cycle: Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]) -> None:
+        """One 2 ms force-mode cycle; `wrench_for_cycle(time_s, tcp_pos (3,), tcp_rot (3, 3), tcp_twist (6,))` gives
+        the target wrench (base frame at the TCP)."""
         m, d = self.model, self.data
         mujoco.mj_step1(m, d)
-        pos, _ = self.tcp_pose_matrix()
+        pos, rot = self.tcp_pose_matrix()
         twist = self.tcp_twist()
-        target = wrench_for_cycle(self.time_s, pos, twist)
+        target = wrench_for_cycle(self.time_s, pos, rot, twist)
         self.measured_wrench = self.tcp_wrench()
         v_ref = self.force_mode.update(target, self.measured_wrench)
         q = d.qpos[self._qpos_adr]

@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 from lerobot.robots.config import RobotConfig
 
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinPhysics
@@ -17,6 +18,9 @@ class UR5eFollowerConfig(RobotConfig):
 
     # "twin" (MuJoCo) or "ur_rtde" (the real arm).
     backend: str = "twin"
+    # "wrench": the action is the TCP wrench (force mode + w_cmd = w_pred - Kd xdot). "pose": the action is a TCP
+    # pose executed by the Cartesian impedance law on top of force mode (the VR-style baseline).
+    action_space: str = "wrench"
     # Real arm only: controller IP.
     robot_ip: str = "192.168.1.102"
     # Twin only: the task scene, the first episode's seed and the pairing name a twin leader looks up.
@@ -29,10 +33,14 @@ class UR5eFollowerConfig(RobotConfig):
     force_mode: ForceModeSettings = field(default_factory=ForceModeSettings)
     safety: SafetyLimits = field(default_factory=SafetyLimits)
     wrench_law: WrenchLawGains = field(default_factory=WrenchLawGains)
+    impedance: ImpedanceGains = field(default_factory=ImpedanceGains)
     twin_physics: TwinPhysics = field(default_factory=TwinPhysics)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         from wrench_act.backends import check_backend
 
+        from wrench_act.features import action_names
+
         check_backend(self.backend)
+        action_names(self.action_space)

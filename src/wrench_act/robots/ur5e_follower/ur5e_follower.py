@@ -10,7 +10,7 @@ from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnected
 
 from wrench_act.backends import FollowerBackendSpec, make_follower_backend
 from wrench_act.errors import InvalidWrenchError
-from wrench_act.features import GRIPPER_NAME, WRENCH_NAMES, camera_features, state_features, wrench_action_features
+from wrench_act.features import GRIPPER_NAME, action_features, action_names, camera_features, state_features
 from wrench_act.observation import state_dict
 from wrench_act.robots.ur5e_follower.config_ur5e_follower import UR5eFollowerConfig
 
@@ -35,7 +35,7 @@ class UR5eFollower(Robot):
 
     @cached_property
     def action_features(self) -> dict[str, type]:
-        return wrench_action_features()
+        return action_features(self.config.action_space)
 
     @property
     def is_connected(self) -> bool:
@@ -61,6 +61,8 @@ class UR5eFollower(Robot):
             wrench_law=c.wrench_law,
             twin_physics=c.twin_physics,
             robot_ip=c.robot_ip,
+            action_space=c.action_space,
+            impedance=c.impedance,
         )
         self.arm, self.cameras = make_follower_backend(spec)
         self.arm.connect()
@@ -85,21 +87,28 @@ class UR5eFollower(Robot):
         return obs
 
     def send_action(self, action: dict[str, Any]) -> dict[str, Any]:
-        """Hold `action`'s wrench (N, Nm, base frame at the TCP) until the next call; returns what was accepted."""
+        """Hold `action` until the next call; returns what was accepted (after the magnitude limits).
+
+        Wrench action space: N, Nm, base frame at the TCP. Pose action space: m, rotation vector rad, base frame.
+        """
         arm = self._require()
+        names = action_names(self.config.action_space)
         try:
-            wrench, gripper = self._parse_action(action)
+            target, gripper = self._parse_action(action)
         except InvalidWrenchError:
-            arm.command_wrench(np.zeros(6), float(arm.read_state().gripper_pos))
+            arm.clear_target()
             raise
-        accepted = arm.command_wrench(wrench, gripper)
-        sent = {name: float(v) for name, v in zip(WRENCH_NAMES, accepted, strict=True)}
+        if self.config.action_space == "wrench":
+            accepted = arm.command_wrench(target, gripper)
+        else:
+            accepted = arm.command_pose(target, gripper)
+        sent = {name: float(v) for name, v in zip(names[:6], accepted, strict=True)}
         sent[GRIPPER_NAME] = gripper
         return sent
 
     def _parse_action(self, action: dict[str, Any]) -> tuple[np.ndarray, float]:
-        """The wrench (6,) and gripper command from an action dict, or `InvalidWrenchError` naming the problem."""
-        names = (*WRENCH_NAMES, GRIPPER_NAME)
+        """The target (6,) and gripper command from an action dict, or `InvalidWrenchError` naming the problem."""
+        names = action_names(self.config.action_space)
         missing = [name for name in names if name not in action]
         if missing:
             raise InvalidWrenchError(f"action lacks {missing}; expected keys {list(names)}; holding zero wrench")

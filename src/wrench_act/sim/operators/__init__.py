@@ -1,9 +1,11 @@
 """Scripted operators: the simulated person at the leader's handle, one module per task."""
 
-from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator
+from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
 from wrench_act.sim.operators.peg_insertion import PegInsertionOperator
+from wrench_act.sim.operators.peg_insertion_vr import PegInsertionVROperator
 
 OPERATORS: dict[str, type[ScriptedOperator]] = {"peg_insertion": PegInsertionOperator}
+VR_OPERATORS: dict[str, type[ScriptedPoseOperator]] = {"peg_insertion": PegInsertionVROperator}
 
 
 def make_operator(task: str, seed: int = 0) -> ScriptedOperator:
@@ -14,4 +16,20 @@ def make_operator(task: str, seed: int = 0) -> ScriptedOperator:
         raise ValueError(f"no scripted operator for task {task!r}; available: {sorted(OPERATORS)}") from None
 
 
-__all__ = ["OPERATORS", "OperatorInput", "ScriptedOperator", "make_operator"]
+def make_vr_operator(task: str, seed: int = 0) -> ScriptedPoseOperator:
+    """The scripted VR (pose) operator for `task`; raises ValueError listing the available ones."""
+    try:
+        return VR_OPERATORS[task](seed=seed)
+    except KeyError:
+        raise ValueError(f"no scripted VR operator for task {task!r}; available: {sorted(VR_OPERATORS)}") from None
+
+
+__all__ = [
+    "OPERATORS",
+    "VR_OPERATORS",
+    "OperatorInput",
+    "ScriptedOperator",
+    "ScriptedPoseOperator",
+    "make_operator",
+    "make_vr_operator",
+]

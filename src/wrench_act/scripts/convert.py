@@ -1,0 +1,105 @@
+"""`wrench-act-convert`: a LeRobotDataset of one action space becomes a new one of the other (same observations).
+
+pose -> wrench evaluates the impedance model on the recorded trajectory; wrench -> pose inverts it (the paper's
+argmin). Observations, videos and episodes are copied unchanged with LeRobot's own dataset tools; only `action`
+is replaced, with the other space's names. `meta/wrench_act_conversion.json` records how the dataset was made.
+"""
+
+import argparse
+import dataclasses
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from wrench_act.control.impedance import ImpedanceGains
+from wrench_act.conversion import pose_to_wrench, wrench_to_pose
+from wrench_act.features import POSE_ACTION_NAMES, POSE_NAMES, STATE_NAMES, TWIST_NAMES, WRENCH_ACTION_NAMES
+
+CONVERSION_FILE = "wrench_act_conversion.json"
+
+
+def _space_of(names: list[str]) -> str:
+    if names == list(WRENCH_ACTION_NAMES):
+        return "wrench"
+    if names == list(POSE_ACTION_NAMES):
+        return "pose"
+    raise ValueError(f"action names {names} are neither {list(WRENCH_ACTION_NAMES)} nor {list(POSE_ACTION_NAMES)}")
+
+
+def convert_actions(actions: np.ndarray, states: np.ndarray, episodes: np.ndarray, source_space: str,
+                    gains: ImpedanceGains, dt: float) -> np.ndarray:
+    """(N, 7) actions of the other space for every frame; the gripper column is copied."""
+    pose_idx = [STATE_NAMES.index(n) for n in POSE_NAMES]
+    twist_idx = [STATE_NAMES.index(n) for n in TWIST_NAMES]
+    out = np.array(actions, dtype=np.float64)
+    for ep in np.unique(episodes):
+        rows = np.flatnonzero(episodes == ep)
+        poses, twists = states[rows][:, pose_idx], states[rows][:, twist_idx]
+        if source_space == "pose":
+            out[rows, :6] = pose_to_wrench(actions[rows, :6], poses, twists, gains, dt)
+        else:
+            out[rows, :6] = wrench_to_pose(actions[rows, :6], poses, twists, gains, dt)
+    return out.astype(np.float32)
+
+
+def convert_dataset(src_repo_id: str, src_root: Path, dst_repo_id: str, dst_root: Path,
+                    gains: ImpedanceGains) -> Path:
+    """Write the converted dataset to `dst_root`; returns it."""
+    from lerobot.datasets.dataset_tools import modify_features, recompute_stats
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    if dst_root.exists():
+        raise FileExistsError(f"{dst_root} exists; choose a new --dst-root")
+    src = LeRobotDataset(src_repo_id, root=src_root)
+    names = list(src.meta.features["action"]["names"])
+    source_space = _space_of(names)
+    target_space = "wrench" if source_space == "pose" else "pose"
+    table = src.hf_dataset.with_format("numpy")
+    actions = np.stack(table["action"]).astype(np.float64)
+    states = np.stack(table["observation.state"]).astype(np.float64)
+    episodes = np.asarray(table["episode_index"])
+    converted = convert_actions(actions, states, episodes, source_space, gains, 1.0 / src.meta.fps)
+
+    staging = dst_root.with_name(dst_root.name + ".staging")
+    if staging.exists():
+        shutil.rmtree(staging)
+    without_action = modify_features(src, remove_features="action", output_dir=staging, repo_id=dst_repo_id)
+    new_names = list(WRENCH_ACTION_NAMES if target_space == "wrench" else POSE_ACTION_NAMES)
+    info = {"dtype": "float32", "shape": [7], "names": new_names}
+    converted_ds = modify_features(
+        without_action, add_features={"action": (converted, info)}, output_dir=dst_root, repo_id=dst_repo_id
+    )
+    recompute_stats(converted_ds)  # the new action needs normalization stats for training
+    shutil.rmtree(staging)
+    record = {
+        "source": {"repo_id": src_repo_id, "root": str(src_root), "action_space": source_space},
+        "action_space": target_space,
+        "model": "w = Kp (x_des - x) + Kd (xdot_des - xdot), xdot_des = (x_des_t - x_des_{t-1}) / dt",
+        "gains": dataclasses.asdict(gains),
+        "dt_s": 1.0 / src.meta.fps,
+    }
+    (dst_root / "meta" / CONVERSION_FILE).write_text(json.dumps(record, indent=1))
+    return dst_root
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(prog="wrench-act-convert", description=__doc__.splitlines()[0])
+    p.add_argument("--src-repo-id", required=True)
+    p.add_argument("--src-root", required=True, type=Path)
+    p.add_argument("--dst-repo-id", required=True)
+    p.add_argument("--dst-root", required=True, type=Path)
+    d = ImpedanceGains()
+    p.add_argument("--kp-linear", type=float, default=d.kp_linear_n_m[0], help="N/m, all three axes")
+    p.add_argument("--kp-angular", type=float, default=d.kp_angular_nm_rad[0], help="Nm/rad")
+    p.add_argument("--kd-linear", type=float, default=d.kd_linear_ns_m[0], help="Ns/m")
+    p.add_argument("--kd-angular", type=float, default=d.kd_angular_nms_rad[0], help="Nms/rad")
+    a = p.parse_args(argv)
+    gains = ImpedanceGains((a.kp_linear,) * 3, (a.kp_angular,) * 3, (a.kd_linear,) * 3, (a.kd_angular,) * 3)
+    root = convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, gains)
+    print(f"converted dataset: {root}")
+
+
+if __name__ == "__main__":
+    main()
