@@ -161,3 +161,16 @@ def test_link_lost_mid_episode_stops_with_clear_error_and_keeps_saved_episodes(t
     assert ds.num_episodes == 1
     assert ds.num_frames >= 0.6 * EPISODE_S * FPS
     assert ds[ds.num_frames - 1]["episode_index"].item() == 0
+
+
+def test_vr_teleop_records_a_pose_action_dataset(tmp_path: Path) -> None:
+    root = tmp_path / "vr"
+    proc = run_cli(
+        "lerobot-record",
+        *_record_args(root, "local/peg_vr", "--dataset.num_episodes=1", "--robot.action_space=pose"),
+        "--teleop.type=ur5e_vr_pose",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    features = json.loads((root / "meta" / "info.json").read_text())["features"]
+    assert features["action"]["names"] == ["ee.x", "ee.y", "ee.z", "ee.wx", "ee.wy", "ee.wz", "gripper.pos"]
+    assert features["observation.state"]["names"] == list(STATE_NAMES)

@@ -21,22 +21,22 @@ TINY_ACT = [
 ]
 
 
-@pytest.fixture(scope="module")
-def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    tmp = tmp_path_factory.mktemp("pipeline")
+def _train_tiny(tmp: Path, style: str) -> Path:
+    """Generate 2 demonstrations of `style` and train a tiny wrench_act for 3 steps; returns the checkpoint."""
     root = tmp / "dataset"
     gen = run_cli(
-        "wrench-act-generate", "--repo-id=local/pipe", f"--root={root}", "--num-episodes=2",
-        f"--camera-height={H}", f"--camera-width={W}", "--vcodec=h264",
+        "wrench-act-generate", f"--repo-id=local/pipe_{style}", f"--root={root}", "--num-episodes=2",
+        f"--style={style}", f"--camera-height={H}", f"--camera-width={W}", "--vcodec=h264",
     )
     assert gen.returncode == 0, gen.stdout[-3000:]
     train = run_cli(
         "lerobot-train",
         "--policy.type=wrench_act",
         *TINY_ACT,
+        *(["--policy.check_feature_layout=false"] if style == "vr" else []),
         "--policy.device=cpu",
         "--policy.push_to_hub=false",
-        "--dataset.repo_id=local/pipe",
+        f"--dataset.repo_id=local/pipe_{style}",
         f"--dataset.root={root}",
         "--steps=3",
         "--batch_size=2",
@@ -50,6 +50,11 @@ def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
     assert train.returncode == 0, train.stdout[-3000:]
     assert "Traceback" not in train.stdout
     return tmp / "train" / "checkpoints" / "last" / "pretrained_model"
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _train_tiny(tmp_path_factory.mktemp("pipeline"), "bilateral")
 
 
 def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces(checkpoint: Path, tmp_path: Path) -> None:
@@ -123,3 +128,22 @@ def test_lerobot_rollout_failure_is_a_clear_error_that_leaves_zero_wrench(checkp
     assert proc.returncode != 0
     assert "InvalidWrenchError" in proc.stdout and "holding zero wrench" in proc.stdout
     assert "force mode stopped" in proc.stdout
+
+
+def test_pose_policy_is_evaluated_by_lerobot_eval_like_a_wrench_policy(tmp_path: Path) -> None:
+    checkpoint = _train_tiny(tmp_path, "vr")
+    proc = run_cli(
+        "lerobot-eval",
+        f"--policy.path={checkpoint}",
+        "--policy.device=cpu",
+        "--env.type=wrench_act_sim",
+        "--env.action_space=pose",
+        f"--env.camera_height={H}",
+        f"--env.camera_width={W}",
+        "--env.episode_length=10",
+        "--eval.n_episodes=1",
+        "--eval.batch_size=1",
+        f"--output_dir={tmp_path / 'eval'}",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert json.loads((tmp_path / "eval" / "eval_info.json").read_text())["overall"]["n_episodes"] == 1

@@ -12,6 +12,10 @@ linear in x_des_t given x_des_{t-1}, so the minimum is exact (zero residual) and
 
 a recursion that is stable because Kd/dt / (Kp + Kd/dt) < 1. For orientation the differences are rotation
 vectors, composed to first order (e_t - log(R_des_{t-1} R_t^T)); exact for translation.
+
+A wrench action is executed as w_cmd = w_pred - Kd_law xdot (`control/wrench_law.py`). With `law_kd` given, the
+conversion accounts for that damping (w_pred = w_impedance + Kd_law xdot), so that replaying converted actions
+commands the wrench the impedance controller commanded; with `law_kd=None` it is the bare impedance wrench.
 """
 
 import numpy as np
@@ -19,29 +23,46 @@ import numpy as np
 from wrench_act.control.impedance import ImpedanceGains, apply_pose_error, pose_error
 
 
-def pose_to_wrench(targets: np.ndarray, poses: np.ndarray, twists: np.ndarray, gains: ImpedanceGains, dt: float) -> np.ndarray:
+def pose_to_wrench(
+    targets: np.ndarray,
+    poses: np.ndarray,
+    twists: np.ndarray,
+    gains: ImpedanceGains,
+    dt: float,
+    law_kd: np.ndarray | None = None,
+) -> np.ndarray:
     """(T, 6) wrench actions (N, Nm) from (T, 6) pose targets, recorded poses and twists of one episode."""
     kp, kd = gains.kp, gains.kd
+    law = np.zeros(6) if law_kd is None else np.asarray(law_kd)
     out = np.zeros_like(targets, dtype=float)
     prev = None
     for t in range(len(targets)):
         twist_des = np.zeros(6) if prev is None else pose_error(targets[t], prev) / dt
-        out[t] = kp * pose_error(targets[t], poses[t]) + kd * (twist_des - twists[t])
+        out[t] = kp * pose_error(targets[t], poses[t]) + kd * (twist_des - twists[t]) + law * twists[t]
         prev = targets[t]
     return out
 
 
-def wrench_to_pose(wrenches: np.ndarray, poses: np.ndarray, twists: np.ndarray, gains: ImpedanceGains, dt: float) -> np.ndarray:
+def wrench_to_pose(
+    wrenches: np.ndarray,
+    poses: np.ndarray,
+    twists: np.ndarray,
+    gains: ImpedanceGains,
+    dt: float,
+    law_kd: np.ndarray | None = None,
+) -> np.ndarray:
     """(T, 6) pose targets (m, rotation vector rad) whose impedance wrench equals the recorded wrench actions."""
     kp, kd = gains.kp, gains.kd
+    law = np.zeros(6) if law_kd is None else np.asarray(law_kd)
     out = np.zeros_like(wrenches, dtype=float)
     prev = None
     for t in range(len(wrenches)):
+        w = wrenches[t] - law * twists[t]
         if prev is None:
-            error = (wrenches[t] + kd * twists[t]) / kp
+            error = (w + kd * twists[t]) / kp
         else:
             lag = pose_error(prev, poses[t])  # x_des_{t-1} - x_t
-            error = (wrenches[t] + kd * twists[t] + (kd / dt) * lag) / (kp + kd / dt)
+            error = (w + kd * twists[t] + (kd / dt) * lag) / (kp + kd / dt)
         out[t] = apply_pose_error(poses[t], error)
         prev = out[t]
     return out

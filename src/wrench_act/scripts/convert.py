@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from wrench_act.control.impedance import ImpedanceGains
+from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.conversion import pose_to_wrench, wrench_to_pose
 from wrench_act.features import POSE_ACTION_NAMES, POSE_NAMES, STATE_NAMES, TWIST_NAMES, WRENCH_ACTION_NAMES
 
@@ -29,7 +30,7 @@ def _space_of(names: list[str]) -> str:
 
 
 def convert_actions(actions: np.ndarray, states: np.ndarray, episodes: np.ndarray, source_space: str,
-                    gains: ImpedanceGains, dt: float) -> np.ndarray:
+                    gains: ImpedanceGains, dt: float, law_kd: np.ndarray | None) -> np.ndarray:
     """(N, 7) actions of the other space for every frame; the gripper column is copied."""
     pose_idx = [STATE_NAMES.index(n) for n in POSE_NAMES]
     twist_idx = [STATE_NAMES.index(n) for n in TWIST_NAMES]
@@ -38,14 +39,14 @@ def convert_actions(actions: np.ndarray, states: np.ndarray, episodes: np.ndarra
         rows = np.flatnonzero(episodes == ep)
         poses, twists = states[rows][:, pose_idx], states[rows][:, twist_idx]
         if source_space == "pose":
-            out[rows, :6] = pose_to_wrench(actions[rows, :6], poses, twists, gains, dt)
+            out[rows, :6] = pose_to_wrench(actions[rows, :6], poses, twists, gains, dt, law_kd)
         else:
-            out[rows, :6] = wrench_to_pose(actions[rows, :6], poses, twists, gains, dt)
+            out[rows, :6] = wrench_to_pose(actions[rows, :6], poses, twists, gains, dt, law_kd)
     return out.astype(np.float32)
 
 
 def convert_dataset(src_repo_id: str, src_root: Path, dst_repo_id: str, dst_root: Path,
-                    gains: ImpedanceGains) -> Path:
+                    gains: ImpedanceGains, law: WrenchLawGains | None = None) -> Path:
     """Write the converted dataset to `dst_root`; returns it."""
     from lerobot.datasets.dataset_tools import modify_features, recompute_stats
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -60,7 +61,8 @@ def convert_dataset(src_repo_id: str, src_root: Path, dst_repo_id: str, dst_root
     actions = np.stack(table["action"]).astype(np.float64)
     states = np.stack(table["observation.state"]).astype(np.float64)
     episodes = np.asarray(table["episode_index"])
-    converted = convert_actions(actions, states, episodes, source_space, gains, 1.0 / src.meta.fps)
+    law_kd = None if law is None else law.as_vector()
+    converted = convert_actions(actions, states, episodes, source_space, gains, 1.0 / src.meta.fps, law_kd)
 
     staging = dst_root.with_name(dst_root.name + ".staging")
     if staging.exists():
@@ -78,6 +80,7 @@ def convert_dataset(src_repo_id: str, src_root: Path, dst_repo_id: str, dst_root
         "action_space": target_space,
         "model": "w = Kp (x_des - x) + Kd (xdot_des - xdot), xdot_des = (x_des_t - x_des_{t-1}) / dt",
         "gains": dataclasses.asdict(gains),
+        "execution_law_damping": None if law is None else dataclasses.asdict(law),
         "dt_s": 1.0 / src.meta.fps,
     }
     (dst_root / "meta" / CONVERSION_FILE).write_text(json.dumps(record, indent=1))
@@ -95,9 +98,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--kp-angular", type=float, default=d.kp_angular_nm_rad[0], help="Nm/rad")
     p.add_argument("--kd-linear", type=float, default=d.kd_linear_ns_m[0], help="Ns/m")
     p.add_argument("--kd-angular", type=float, default=d.kd_angular_nms_rad[0], help="Nms/rad")
+    p.add_argument("--no-law-damping", action="store_true",
+                   help="do not account for the execution law's -Kd xdot (bare impedance wrench)")
     a = p.parse_args(argv)
     gains = ImpedanceGains((a.kp_linear,) * 3, (a.kp_angular,) * 3, (a.kd_linear,) * 3, (a.kd_angular,) * 3)
-    root = convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, gains)
+    law = None if a.no_law_damping else WrenchLawGains()
+    root = convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, gains, law)
     print(f"converted dataset: {root}")
 
 
