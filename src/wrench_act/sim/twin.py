@@ -211,6 +211,7 @@ class Ur5eTwin:
         # The UR controller compensates gravity and Coriolis forces.
         d.qfrc_applied[self._arm_dofs] = d.qfrc_bias[self._arm_dofs]
         mujoco.mj_step2(m, d)
+        self.task.update(m, d)
         self.time_s += m.opt.timestep
 
     def forward(self) -> None:

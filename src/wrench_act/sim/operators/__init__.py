@@ -3,9 +3,18 @@
 from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
 from wrench_act.sim.operators.peg_insertion import PegInsertionOperator
 from wrench_act.sim.operators.peg_insertion_vr import PegInsertionVROperator
+from wrench_act.sim.operators.pen_writing import PenWritingOperator, PenWritingVROperator
 
-OPERATORS: dict[str, type[ScriptedOperator]] = {"peg_insertion": PegInsertionOperator}
-VR_OPERATORS: dict[str, type[ScriptedPoseOperator]] = {"peg_insertion": PegInsertionVROperator}
+OPERATORS: dict[str, type[ScriptedOperator]] = {
+    "peg_insertion": PegInsertionOperator,
+    "pen_writing": PenWritingOperator,
+    "pen_writing_raised": PenWritingOperator,
+}
+VR_OPERATORS: dict[str, type[ScriptedPoseOperator]] = {
+    "peg_insertion": PegInsertionVROperator,
+    "pen_writing": PenWritingVROperator,
+    "pen_writing_raised": PenWritingVROperator,
+}
 
 
 def make_operator(task: str, seed: int = 0) -> ScriptedOperator:

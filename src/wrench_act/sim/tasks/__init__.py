@@ -2,8 +2,13 @@
 
 from wrench_act.sim.tasks.base import Task
 from wrench_act.sim.tasks.peg_insertion import PegInsertion
+from wrench_act.sim.tasks.pen_writing import PenWriting, PenWritingRaised
 
-TASKS: dict[str, type[Task]] = {"peg_insertion": PegInsertion}
+TASKS: dict[str, type[Task]] = {
+    "peg_insertion": PegInsertion,
+    "pen_writing": PenWriting,
+    "pen_writing_raised": PenWritingRaised,
+}
 
 
 def make_task(name: str) -> Task:

@@ -31,6 +31,9 @@ class Task(abc.ABC):
     def randomize(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         """Place the task's objects for a new episode (before mj_forward)."""
 
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Called after every 2 ms force-mode cycle: tasks with memory (a drawn line, a latched detent) track it."""
+
     @abc.abstractmethod
     def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         """The task's physical success rule on the current state."""

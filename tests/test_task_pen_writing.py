@@ -1,0 +1,72 @@
+"""Pen writing's success rule: a line drawn inside the force band succeeds; too light or too hard does not."""
+
+import pytest
+
+from wrench_act.features import WRENCH_ACTION_NAMES
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.tasks import make_task
+from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
+from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
+
+
+def _draw(press_n: float, task: str = "pen_writing", seed: int = 0) -> UR5eFollower:
+    """Touch down on the paper, then press with `press_n` while pushing the pen along +x for 4 s."""
+    robot = UR5eFollower(UR5eFollowerConfig(task=task, seed=seed, camera_height=16, camera_width=16,
+                                            twin_id=f"pen-{press_n}-{task}"))
+    robot.connect()
+    robot.cameras = {}
+    for fz, fx, steps in ((-1.0, 0.0, 250), (-press_n, 1.0 + 0.3 * press_n, 200)):
+        for _ in range(steps):
+            robot.send_action(dict(zip(WRENCH_ACTION_NAMES, [fx, 0.0, fz, 0.0, 0.0, 0.0, 1.0], strict=True)))
+    return robot
+
+
+def test_line_drawn_with_light_pressure_is_a_success() -> None:
+    robot = _draw(press_n=3.0)
+    task = robot.arm.twin.task
+    assert task.line_length_m >= 0.05 and not task.punctured and robot.arm.twin.is_success()
+    robot.disconnect()
+
+
+def test_pressing_too_hard_punctures_the_cardboard_and_fails() -> None:
+    robot = _draw(press_n=20.0)
+    task = robot.arm.twin.task
+    assert task.punctured and not robot.arm.twin.is_success()
+    robot.disconnect()
+
+
+def test_too_little_force_leaves_no_line() -> None:
+    robot = _draw(press_n=0.3)
+    task = robot.arm.twin.task
+    assert task.line_length_m < 0.01 and not robot.arm.twin.is_success()
+    robot.disconnect()
+
+
+def test_raised_variant_lifts_the_paper_by_2_5_cm() -> None:
+    nominal, raised = _draw(0.0, "pen_writing"), _draw(0.0, "pen_writing_raised")
+    dz = raised.arm.twin.goal()["paper_top"][2] - nominal.arm.twin.goal()["paper_top"][2]
+    assert dz == pytest.approx(0.025, abs=1e-9)
+    nominal.disconnect()
+    raised.disconnect()
+
+
+@pytest.mark.parametrize("task", ["pen_writing", "pen_writing_raised"])
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_both_operator_styles_write_the_line(task: str, style: str) -> None:
+    twin_id = f"pen-op-{task}-{style}"
+    space = "wrench" if style == "bilateral" else "pose"
+    robot = UR5eFollower(UR5eFollowerConfig(task=task, seed=4, action_space=space, camera_height=16,
+                                            camera_width=16, twin_id=twin_id))
+    teleop = (UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=task, seed=4, twin_id=twin_id)) if style == "bilateral"
+              else UR5eVRPose(UR5eVRPoseConfig(task=task, seed=4, twin_id=twin_id)))
+    teleop.connect()
+    robot.connect()
+    robot.cameras = {}
+    for _ in range(round(make_task(task).time_limit_s * 50)):
+        robot.get_observation()
+        robot.send_action(teleop.get_action())
+        if robot.arm.twin.is_success():
+            break
+    assert robot.arm.twin.is_success()
+    robot.disconnect()
+    teleop.disconnect()
