@@ -109,23 +109,18 @@ class TwinFollowerArm:
         )
 
     def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
-        twin = self._require()
-        if self.action_space != "wrench":
-            # Bad input must still leave the arm safe: zero the pose target too.
-            self.loop.clear()
-            raise ValueError(f"this follower runs the {self.action_space!r} action space; use command_pose")
-        accepted = self.loop.set_target(wrench, twin.time_s)
-        twin.set_gripper(gripper_pos)
-        self.advance(self.config.physics.control_period_s)
-        self._last_command_wall_s = time.monotonic()
-        return accepted
+        return self._command("wrench", wrench, gripper_pos)
 
     def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
+        return self._command("pose", tcp_pose, gripper_pos)
+
+    def _command(self, space: str, target: np.ndarray, gripper_pos: float) -> np.ndarray:
+        """Hold `target` of action space `space` for one control period while the 500 Hz loop runs."""
         twin = self._require()
-        if self.action_space != "pose":
-            self.loop.clear()
-            raise ValueError(f"this follower runs the {self.action_space!r} action space; use command_wrench")
-        accepted = self.loop.set_target(tcp_pose, twin.time_s)
+        if self.action_space != space:
+            self.loop.clear()  # bad input still leaves the arm safe: nothing is held
+            raise ValueError(f"this follower runs the {self.action_space!r} action space, not {space!r}")
+        accepted = self.loop.set_target(target, twin.time_s)
         twin.set_gripper(gripper_pos)
         self.advance(self.config.physics.control_period_s)
         self._last_command_wall_s = time.monotonic()

@@ -43,18 +43,6 @@ class ScriptedOperator(abc.ABC):
         return stiffness_nm_rad * error - damping_nms_rad * obs.tcp_twist[3:]
 
 
-class ScriptedPoseOperator(abc.ABC):
-    """A person with a VR controller: returns the TCP pose target they point at (m, rotation vector rad, base
-    frame) and a gripper command. The Cartesian impedance controller turns the pose into a wrench."""
-
-    def __init__(self, seed: int = 0) -> None:
-        self.rng = np.random.default_rng(seed)
-        self.reset()
-
-    @abc.abstractmethod
-    def reset(self) -> None:
-        """Forget the previous episode."""
-
-    @abc.abstractmethod
-    def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
-        """The TCP pose target (6,) and the gripper command (0 open .. 1 closed)."""
+class ScriptedPoseOperator(ScriptedOperator):
+    """A person with a VR controller: `act` returns the TCP pose target they point at (m, rotation vector rad,
+    base frame) and a gripper command. The Cartesian impedance controller turns the pose into a wrench."""

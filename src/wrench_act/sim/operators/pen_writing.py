@@ -54,13 +54,18 @@ def _phase_update(op, obs: OperatorInput, p: PenOperatorParams) -> tuple[np.ndar
     return target, height
 
 
-class PenWritingOperator(ScriptedOperator):
+class _PenPhases:
+    """Phase state shared by both pen operators."""
+
     def __init__(self, seed: int = 0, params: PenOperatorParams | None = None) -> None:
         self.params = params or PenOperatorParams()
         super().__init__(seed)
 
     def reset(self) -> None:
         self.phase, self.draw_start_s, self.draw_x0 = "approach", 0.0, 0.0
+
+
+class PenWritingOperator(_PenPhases, ScriptedOperator):
 
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
@@ -82,13 +87,7 @@ class PenWritingOperator(ScriptedOperator):
         return np.concatenate([force, torque]), 1.0
 
 
-class PenWritingVROperator(ScriptedPoseOperator):
-    def __init__(self, seed: int = 0, params: PenOperatorParams | None = None) -> None:
-        self.params = params or PenOperatorParams()
-        super().__init__(seed)
-
-    def reset(self) -> None:
-        self.phase, self.draw_start_s, self.draw_x0 = "approach", 0.0, 0.0
+class PenWritingVROperator(_PenPhases, ScriptedPoseOperator):
 
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
