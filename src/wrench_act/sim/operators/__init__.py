@@ -1,5 +1,6 @@
 """Scripted operators: the simulated person at the leader's handle, one module per task."""
 
+from wrench_act.sim.operators.connector_insertion import ConnectorInsertionOperator, ConnectorInsertionVROperator
 from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
 from wrench_act.sim.operators.peg_insertion import PegInsertionOperator
 from wrench_act.sim.operators.peg_insertion_vr import PegInsertionVROperator
@@ -7,11 +8,13 @@ from wrench_act.sim.operators.pen_writing import PenWritingOperator, PenWritingV
 
 OPERATORS: dict[str, type[ScriptedOperator]] = {
     "peg_insertion": PegInsertionOperator,
+    "connector_insertion": ConnectorInsertionOperator,
     "pen_writing": PenWritingOperator,
     "pen_writing_raised": PenWritingOperator,
 }
 VR_OPERATORS: dict[str, type[ScriptedPoseOperator]] = {
     "peg_insertion": PegInsertionVROperator,
+    "connector_insertion": ConnectorInsertionVROperator,
     "pen_writing": PenWritingVROperator,
     "pen_writing_raised": PenWritingVROperator,
 }

@@ -1,11 +1,13 @@
 """Twin tasks: a scene, its randomisation and its physical success rule, one module per task."""
 
 from wrench_act.sim.tasks.base import Task
+from wrench_act.sim.tasks.connector_insertion import ConnectorInsertion
 from wrench_act.sim.tasks.peg_insertion import PegInsertion
 from wrench_act.sim.tasks.pen_writing import PenWriting, PenWritingRaised
 
 TASKS: dict[str, type[Task]] = {
     "peg_insertion": PegInsertion,
+    "connector_insertion": ConnectorInsertion,
     "pen_writing": PenWriting,
     "pen_writing_raised": PenWritingRaised,
 }

@@ -1,0 +1,65 @@
+"""Connector insertion's latch: a gentle push stops at the detent, a firm push snaps it and seats the plug."""
+
+import pytest
+
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.operators import make_operator
+from wrench_act.sim.operators.base import OperatorInput
+from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
+from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
+
+
+def _push(insert_force_n: float, seed: int = 2) -> UR5eFollower:
+    """The bilateral strategy with a given insertion force, for 6 s."""
+    robot = UR5eFollower(UR5eFollowerConfig(task="connector_insertion", seed=seed, camera_height=16,
+                                            camera_width=16, twin_id=f"conn-{insert_force_n}"))
+    robot.connect()
+    robot.cameras = {}
+    operator = make_operator("connector_insertion", seed=seed)
+    operator.params.insert_force_n = insert_force_n
+    twin = robot.arm.twin
+    for _ in range(300):
+        state = robot.arm.read_state()
+        wrench, gripper = operator.act(OperatorInput(twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench,
+                                                     twin.goal()))
+        robot.arm.command_wrench(wrench, gripper)
+    return robot
+
+
+def test_gentle_push_stops_at_the_detent_and_fails() -> None:
+    robot = _push(insert_force_n=10.0)
+    task, twin = robot.arm.twin.task, robot.arm.twin
+    assert not task.latched and not twin.is_success()
+    # Held on the detent plate, 8 mm below the entrance.
+    assert task.insertion_depth_m(twin.data) == pytest.approx(0.008, abs=0.0015)
+    robot.disconnect()
+
+
+def test_firm_push_snaps_the_latch_and_seats_the_plug() -> None:
+    robot = _push(insert_force_n=28.0)
+    task, twin = robot.arm.twin.task, robot.arm.twin
+    assert task.latched and twin.is_success()
+    assert task.insertion_depth_m(twin.data) >= 0.025
+    robot.disconnect()
+
+
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_both_operator_styles_plug_the_connector(style: str) -> None:
+    twin_id = f"conn-op-{style}"
+    robot = UR5eFollower(UR5eFollowerConfig(task="connector_insertion", seed=5, camera_height=16, camera_width=16,
+                                            action_space="wrench" if style == "bilateral" else "pose",
+                                            twin_id=twin_id))
+    teleop = (UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="connector_insertion", seed=5, twin_id=twin_id))
+              if style == "bilateral" else UR5eVRPose(UR5eVRPoseConfig(task="connector_insertion", seed=5,
+                                                                       twin_id=twin_id)))
+    teleop.connect()
+    robot.connect()
+    robot.cameras = {}
+    for _ in range(750):
+        robot.get_observation()
+        robot.send_action(teleop.get_action())
+        if robot.arm.twin.is_success():
+            break
+    assert robot.arm.twin.is_success() and robot.arm.twin.task.latched
+    robot.disconnect()
+    teleop.disconnect()
