@@ -104,8 +104,9 @@ def main() -> None:
         f"torch {torch.__version__}, device {args.device}, threads {torch.get_num_threads()}, "
         f"cpus {os.cpu_count()}, {platform.processor() or platform.machine()}, load avg {load}"
     )
-    print("policy: wrench_act defaults (ACT: resnet18, dim_model 512, 4 enc / 1 dec layers, VAE), 3 cameras, "
-          "chunk 50 x 7")
+    print(
+        "policy: wrench_act defaults (ACT: resnet18, dim_model 512, 4 enc / 1 dec layers, VAE), 3 cameras, chunk 50 x 7"
+    )
     for h, w in args.sizes:
         times = bench_inference(h, w, args.runs, args.warmup, args.device)
         print(

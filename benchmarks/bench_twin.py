@@ -72,12 +72,18 @@ def record_rate(height: int, width: int, episodes: int = 2, episode_s: int = 5) 
         info = json.loads((root / "meta" / "info.json").read_text())
         slow_warnings = proc.stdout.count("Record loop is running slower")
     target = episodes * episode_s * 50
-    return {"frames": info["total_frames"], "target": target, "ratio": info["total_frames"] / target,
-            "slow_loop_warnings": slow_warnings}
+    return {
+        "frames": info["total_frames"],
+        "target": target,
+        "ratio": info["total_frames"] / target,
+        "slow_loop_warnings": slow_warnings,
+    }
 
 
 def main() -> None:
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}"
+    )
     no_render = real_time_factor(cameras=False, height=240, width=320)
     print(f"real-time factor, no rendering:              {no_render:6.1f}x  (target >= 20x)")
     default_cams = real_time_factor(cameras=True, height=240, width=320)

@@ -20,8 +20,9 @@ def run_episode(task: str, style: str, seed: int) -> tuple[bool, float, float]:
     """(success, simulated time to success or the limit in s, 99th-percentile TCP force in N)."""
     twin_id = f"bench-{task}-{style}-{seed}"
     space = "wrench" if style == "bilateral" else "pose"
-    robot = UR5eFollower(UR5eFollowerConfig(task=task, seed=seed, action_space=space, camera_height=16,
-                                            camera_width=16, twin_id=twin_id))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(task=task, seed=seed, action_space=space, camera_height=16, camera_width=16, twin_id=twin_id)
+    )
     if style == "bilateral":
         teleop = UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=task, seed=seed, twin_id=twin_id))
     else:

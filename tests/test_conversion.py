@@ -50,8 +50,9 @@ def test_wrench_to_pose_is_the_exact_argmin_and_round_trips(law) -> None:
     np.testing.assert_allclose(recovered[:, :3], targets[:, :3], atol=1e-9)  # translation: exact
     np.testing.assert_allclose(recovered[:, 3:], targets[:, 3:], atol=2e-4)  # rotation: first-order composition
     # And the recovered poses reproduce the wrench: the argmin's residual is ~0.
-    np.testing.assert_allclose(pose_to_wrench(recovered, poses, twists, gains, DT, law_kd)[:, :3], wrench[:, :3],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        pose_to_wrench(recovered, poses, twists, gains, DT, law_kd)[:, :3], wrench[:, :3], atol=1e-6
+    )
 
 
 def _replay(root: Path, repo_id: str, action_space: str, seed: int) -> tuple[float, bool]:
@@ -63,8 +64,11 @@ def _replay(root: Path, repo_id: str, action_space: str, seed: int) -> tuple[flo
     episode = np.asarray(table["episode_index"]) == 0
     actions, states = np.stack(table["action"])[episode], np.stack(table["observation.state"])[episode]
     names = ds.meta.features["action"]["names"]
-    robot = UR5eFollower(UR5eFollowerConfig(seed=seed, action_space=action_space, camera_height=16, camera_width=16,
-                                            twin_id=f"replay-{repo_id}"))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            seed=seed, action_space=action_space, camera_height=16, camera_width=16, twin_id=f"replay-{repo_id}"
+        )
+    )
     robot.connect()
     robot.cameras = {}
     deviation = 0.0
@@ -81,16 +85,31 @@ def _replay(root: Path, repo_id: str, action_space: str, seed: int) -> tuple[flo
 @pytest.mark.slow
 def test_bilateral_dataset_converted_to_pose_replays_the_recorded_trajectory(tmp_path: Path) -> None:
     src, dst = tmp_path / "bilateral", tmp_path / "pose"
-    gen = run_cli("wrench-act-generate", "--repo-id=local/conv_src", f"--root={src}", "--num-episodes=1",
-                  "--seed=3", "--camera-height=16", "--camera-width=16", "--vcodec=h264")
+    gen = run_cli(
+        "wrench-act-generate",
+        "--repo-id=local/conv_src",
+        f"--root={src}",
+        "--num-episodes=1",
+        "--seed=3",
+        "--camera-height=16",
+        "--camera-width=16",
+        "--vcodec=h264",
+    )
     assert gen.returncode == 0, gen.stdout[-2000:]
-    conv = run_cli("wrench-act-convert", "--src-repo-id=local/conv_src", f"--src-root={src}",
-                   "--dst-repo-id=local/conv_dst", f"--dst-root={dst}")
+    conv = run_cli(
+        "wrench-act-convert",
+        "--src-repo-id=local/conv_src",
+        f"--src-root={src}",
+        "--dst-repo-id=local/conv_dst",
+        f"--dst-root={dst}",
+    )
     assert conv.returncode == 0, conv.stdout[-2000:]
     info = json.loads((dst / "meta" / "info.json").read_text())
     assert info["features"]["action"]["names"] == list(POSE_ACTION_NAMES)
-    assert info["features"]["observation.state"] == json.loads((src / "meta" / "info.json").read_text())[
-        "features"]["observation.state"]
+    assert (
+        info["features"]["observation.state"]
+        == json.loads((src / "meta" / "info.json").read_text())["features"]["observation.state"]
+    )
     made = json.loads((dst / "meta" / "wrench_act_conversion.json").read_text())
     assert made["source"]["action_space"] == "wrench" and made["gains"]["kp_linear_n_m"] == [500.0] * 3
     stats = json.loads((dst / "meta" / "stats.json").read_text())

@@ -4,18 +4,17 @@ training / loading through LeRobot's real CLIs on a tiny dataset recorded on the
 import json
 import subprocess
 import sys
-from dataclasses import fields
 from pathlib import Path
 
 import pytest
 import torch
 import torchvision
-
-import wrench_act  # noqa: F401  (registers the policy type)
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
 from lerobot.policies.act.configuration_act import ACTConfig
 from lerobot.policies.act.modeling_act import ACTPolicy
 from lerobot.policies.factory import get_policy_class, make_pre_post_processors
+
+import wrench_act  # noqa: F401  (registers the policy type)
 from tests.cli import run_cli
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.policies.wrench_act import WrenchACTConfig, make_wrench_act_features
@@ -50,6 +49,9 @@ ARCHITECTURE_FIELDS = (
     "optimizer_lr_backbone",
     "temporal_ensemble_coeff",
 )
+
+
+SMOKE_OPTIMIZER_OVERRIDES = {"optimizer_lr": 1e-4, "optimizer_lr_backbone": 1e-4}
 
 
 def _config(**overrides) -> WrenchACTConfig:
@@ -276,7 +278,11 @@ def test_training_config_files_parse_to_the_documented_settings() -> None:
     act = ACTConfig(device="cpu")
     for name in ARCHITECTURE_FIELDS:
         assert getattr(paper.policy, name) == getattr(act, name), name
-        assert getattr(smoke.policy, name) == getattr(act, name), name
+        if name not in SMOKE_OPTIMIZER_OVERRIDES:
+            assert getattr(smoke.policy, name) == getattr(act, name), name
+    # The CPU smoke run is 600x shorter than the paper's: it trains at 10x ACT's learning rate.
+    for name, value in SMOKE_OPTIMIZER_OVERRIDES.items():
+        assert getattr(smoke.policy, name) == value, name
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -10,8 +10,9 @@ from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 
 def _pose_follower(seed: int = 0, twin_id: str = "pose") -> UR5eFollower:
-    robot = UR5eFollower(UR5eFollowerConfig(seed=seed, action_space="pose", camera_height=16, camera_width=16,
-                                            twin_id=twin_id))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(seed=seed, action_space="pose", camera_height=16, camera_width=16, twin_id=twin_id)
+    )
     robot.connect()
     robot.cameras = {}
     return robot

@@ -11,8 +11,11 @@ from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 def _push(insert_force_n: float, seed: int = 2) -> UR5eFollower:
     """The bilateral strategy with a given insertion force, for 6 s."""
-    robot = UR5eFollower(UR5eFollowerConfig(task="connector_insertion", seed=seed, camera_height=16,
-                                            camera_width=16, twin_id=f"conn-{insert_force_n}"))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            task="connector_insertion", seed=seed, camera_height=16, camera_width=16, twin_id=f"conn-{insert_force_n}"
+        )
+    )
     robot.connect()
     robot.cameras = {}
     operator = make_operator("connector_insertion", seed=seed)
@@ -20,8 +23,9 @@ def _push(insert_force_n: float, seed: int = 2) -> UR5eFollower:
     twin = robot.arm.twin
     for _ in range(300):
         state = robot.arm.read_state()
-        wrench, gripper = operator.act(OperatorInput(twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench,
-                                                     twin.goal()))
+        wrench, gripper = operator.act(
+            OperatorInput(twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench, twin.goal())
+        )
         robot.arm.command_wrench(wrench, gripper)
     return robot
 
@@ -46,12 +50,21 @@ def test_firm_push_snaps_the_latch_and_seats_the_plug() -> None:
 @pytest.mark.parametrize("style", ["bilateral", "vr"])
 def test_both_operator_styles_plug_the_connector(style: str) -> None:
     twin_id = f"conn-op-{style}"
-    robot = UR5eFollower(UR5eFollowerConfig(task="connector_insertion", seed=5, camera_height=16, camera_width=16,
-                                            action_space="wrench" if style == "bilateral" else "pose",
-                                            twin_id=twin_id))
-    teleop = (UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="connector_insertion", seed=5, twin_id=twin_id))
-              if style == "bilateral" else UR5eVRPose(UR5eVRPoseConfig(task="connector_insertion", seed=5,
-                                                                       twin_id=twin_id)))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            task="connector_insertion",
+            seed=5,
+            camera_height=16,
+            camera_width=16,
+            action_space="wrench" if style == "bilateral" else "pose",
+            twin_id=twin_id,
+        )
+    )
+    teleop = (
+        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="connector_insertion", seed=5, twin_id=twin_id))
+        if style == "bilateral"
+        else UR5eVRPose(UR5eVRPoseConfig(task="connector_insertion", seed=5, twin_id=twin_id))
+    )
     teleop.connect()
     robot.connect()
     robot.cameras = {}

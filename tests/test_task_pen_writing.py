@@ -11,8 +11,9 @@ from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 def _draw(press_n: float, task: str = "pen_writing", seed: int = 0) -> UR5eFollower:
     """Touch down on the paper, then press with `press_n` while pushing the pen along +x for 4 s."""
-    robot = UR5eFollower(UR5eFollowerConfig(task=task, seed=seed, camera_height=16, camera_width=16,
-                                            twin_id=f"pen-{press_n}-{task}"))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(task=task, seed=seed, camera_height=16, camera_width=16, twin_id=f"pen-{press_n}-{task}")
+    )
     robot.connect()
     robot.cameras = {}
     for fz, fx, steps in ((-1.0, 0.0, 250), (-press_n, 1.0 + 0.3 * press_n, 200)):
@@ -55,10 +56,14 @@ def test_raised_variant_lifts_the_paper_by_2_5_cm() -> None:
 def test_both_operator_styles_write_the_line(task: str, style: str) -> None:
     twin_id = f"pen-op-{task}-{style}"
     space = "wrench" if style == "bilateral" else "pose"
-    robot = UR5eFollower(UR5eFollowerConfig(task=task, seed=4, action_space=space, camera_height=16,
-                                            camera_width=16, twin_id=twin_id))
-    teleop = (UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=task, seed=4, twin_id=twin_id)) if style == "bilateral"
-              else UR5eVRPose(UR5eVRPoseConfig(task=task, seed=4, twin_id=twin_id)))
+    robot = UR5eFollower(
+        UR5eFollowerConfig(task=task, seed=4, action_space=space, camera_height=16, camera_width=16, twin_id=twin_id)
+    )
+    teleop = (
+        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=task, seed=4, twin_id=twin_id))
+        if style == "bilateral"
+        else UR5eVRPose(UR5eVRPoseConfig(task=task, seed=4, twin_id=twin_id))
+    )
     teleop.connect()
     robot.connect()
     robot.cameras = {}

@@ -25,8 +25,14 @@ def _train_tiny(tmp: Path, style: str) -> Path:
     """Generate 2 demonstrations of `style` and train a tiny wrench_act for 3 steps; returns the checkpoint."""
     root = tmp / "dataset"
     gen = run_cli(
-        "wrench-act-generate", f"--repo-id=local/pipe_{style}", f"--root={root}", "--num-episodes=2",
-        f"--style={style}", f"--camera-height={H}", f"--camera-width={W}", "--vcodec=h264",
+        "wrench-act-generate",
+        f"--repo-id=local/pipe_{style}",
+        f"--root={root}",
+        "--num-episodes=2",
+        f"--style={style}",
+        f"--camera-height={H}",
+        f"--camera-width={W}",
+        "--vcodec=h264",
     )
     assert gen.returncode == 0, gen.stdout[-3000:]
     train = run_cli(
@@ -57,7 +63,9 @@ def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return _train_tiny(tmp_path_factory.mktemp("pipeline"), "bilateral")
 
 
-def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces(checkpoint: Path, tmp_path: Path) -> None:
+def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces(
+    checkpoint: Path, tmp_path: Path
+) -> None:
     log = tmp_path / "episodes.jsonl"
     proc = run_cli(
         "lerobot-eval",

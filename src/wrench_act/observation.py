@@ -15,4 +15,3 @@ def state_dict(state: ArmState) -> dict[str, float]:
     """The same 19 values keyed by feature name, as `Robot.get_observation` returns them."""
     values = np.concatenate([state.tcp_pose, state.tcp_twist, state.tcp_wrench, [state.gripper_pos]])
     return {name: float(v) for name, v in zip(STATE_NAMES, values, strict=True)}
-

@@ -6,8 +6,8 @@ The layer runs inside the 500 Hz force-mode loop, on the wrench about to be sent
 1. `check_wrench` rejects malformed or non-finite input with `InvalidWrenchError` (the caller then holds zero).
 2. `is_stale` is the watchdog: a target older than the timeout is replaced by zero wrench, and the damping of
    the wrench law and of force mode bring the arm to rest.
-3. `filter` applies, in order: per-axis limits, norm limits, the workspace box (outward push removed, a virtual wall pushes back) and
-   the TCP speed limit (no push along the velocity beyond the limit).
+3. `filter` applies, in order: per-axis limits, norm limits, the workspace box (outward push removed, a virtual
+   wall pushes back) and the TCP speed limit (no push along the velocity beyond the limit).
 """
 
 from dataclasses import dataclass, field
@@ -45,7 +45,9 @@ class SafetyLimits:
                 raise ValueError(f"SafetyLimits.{name} needs 3 positive values, got {values}")
         lo, hi = np.asarray(self.workspace_min_m), np.asarray(self.workspace_max_m)
         if lo.shape != (3,) or hi.shape != (3,) or np.any(lo >= hi):
-            raise ValueError(f"workspace_min_m {self.workspace_min_m} must be below workspace_max_m {self.workspace_max_m}")
+            raise ValueError(
+                f"workspace_min_m {self.workspace_min_m} must be below workspace_max_m {self.workspace_max_m}"
+            )
         if self.watchdog_timeout_s <= 0.0:
             raise ValueError(f"watchdog_timeout_s must be positive, got {self.watchdog_timeout_s}")
 
@@ -126,8 +128,12 @@ class WrenchSafetyLayer:
         below, above = tcp_position_m < lo, tcp_position_m > hi
         if below.any() or above.any():
             report.outside_workspace = True
-            out[:3][below] = np.maximum(out[:3][below], 0.0) + lim.workspace_wall_stiffness_n_m * (lo - tcp_position_m)[below]
-            out[:3][above] = np.minimum(out[:3][above], 0.0) - lim.workspace_wall_stiffness_n_m * (tcp_position_m - hi)[above]
+            out[:3][below] = (
+                np.maximum(out[:3][below], 0.0) + lim.workspace_wall_stiffness_n_m * (lo - tcp_position_m)[below]
+            )
+            out[:3][above] = (
+                np.minimum(out[:3][above], 0.0) - lim.workspace_wall_stiffness_n_m * (tcp_position_m - hi)[above]
+            )
 
         for sl, max_speed in ((slice(0, 3), lim.max_tcp_speed_m_s), (slice(3, 6), lim.max_tcp_angular_speed_rad_s)):
             velocity = tcp_twist[sl]

@@ -52,7 +52,9 @@ class WrenchCommandLoop:
         self._target_clipped = False
         self._target_time_s = -np.inf
 
-    def tick(self, now_s: float, tcp_position_m: np.ndarray, tcp_rotation: np.ndarray, tcp_twist: np.ndarray) -> np.ndarray:
+    def tick(
+        self, now_s: float, tcp_position_m: np.ndarray, tcp_rotation: np.ndarray, tcp_twist: np.ndarray
+    ) -> np.ndarray:
         """The wrench (6,) to send to force mode this cycle, base frame at the TCP (`tcp_rotation` unused)."""
         stale = self._layer.is_stale(now_s - self._target_time_s)
         held = np.zeros(6) if stale else self._target
@@ -90,7 +92,9 @@ class PoseCommandLoop:
         arr = np.asarray(pose, dtype=float)
         if arr.shape != (6,) or not np.all(np.isfinite(arr)):
             self.clear()
-            raise InvalidWrenchError(f"a pose target has 6 finite values (m, rad), got {arr.tolist()}; holding zero wrench")
+            raise InvalidWrenchError(
+                f"a pose target has 6 finite values (m, rad), got {arr.tolist()}; holding zero wrench"
+            )
         rot = rotvec_to_matrix(arr[3:])
         dt = now_s - self._target_time_s
         if self._pos_des is not None and 0.0 < dt <= self.limits.watchdog_timeout_s:
@@ -100,7 +104,9 @@ class PoseCommandLoop:
         self._pos_des, self._rot_des, self._target_time_s = arr[:3].copy(), rot, now_s
         return arr.copy()
 
-    def tick(self, now_s: float, tcp_position_m: np.ndarray, tcp_rotation: np.ndarray, tcp_twist: np.ndarray) -> np.ndarray:
+    def tick(
+        self, now_s: float, tcp_position_m: np.ndarray, tcp_rotation: np.ndarray, tcp_twist: np.ndarray
+    ) -> np.ndarray:
         stale = self._pos_des is None or self._layer.is_stale(now_s - self._target_time_s)
         if stale:
             wrench = -self._kd * tcp_twist

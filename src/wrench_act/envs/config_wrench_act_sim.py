@@ -61,7 +61,9 @@ class WrenchActSimEnvConfig(EnvConfig):
         self.features_map = {"action": "action", "agent_pos": "observation.state"}
         for cam in CAMERA_NAMES:
             key = f"pixels/{cam}"
-            self.features[key] = PolicyFeature(type=FeatureType.VISUAL, shape=(self.camera_height, self.camera_width, 3))
+            self.features[key] = PolicyFeature(
+                type=FeatureType.VISUAL, shape=(self.camera_height, self.camera_width, 3)
+            )
             self.features_map[key] = f"observation.images.{cam}"
 
     @property
@@ -79,7 +81,9 @@ class WrenchActSimEnvConfig(EnvConfig):
 
         fns = [lambda: make_wrench_act_sim_env(self) for _ in range(n_envs)]
         if use_async_envs and n_envs > 1:
-            vec = gym.vector.AsyncVectorEnv(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, context="forkserver")
+            vec = gym.vector.AsyncVectorEnv(
+                fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, context="forkserver"
+            )
         else:
             vec = gym.vector.SyncVectorEnv(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
         return {ENV_TYPE: {0: vec}}

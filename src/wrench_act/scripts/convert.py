@@ -29,8 +29,15 @@ def _space_of(names: list[str]) -> str:
     raise ValueError(f"action names {names} are neither {list(WRENCH_ACTION_NAMES)} nor {list(POSE_ACTION_NAMES)}")
 
 
-def convert_actions(actions: np.ndarray, states: np.ndarray, episodes: np.ndarray, source_space: str,
-                    gains: ImpedanceGains, dt: float, law_kd: np.ndarray | None) -> np.ndarray:
+def convert_actions(
+    actions: np.ndarray,
+    states: np.ndarray,
+    episodes: np.ndarray,
+    source_space: str,
+    gains: ImpedanceGains,
+    dt: float,
+    law_kd: np.ndarray | None,
+) -> np.ndarray:
     """(N, 7) actions of the other space for every frame; the gripper column is copied."""
     pose_idx = [STATE_NAMES.index(n) for n in POSE_NAMES]
     twist_idx = [STATE_NAMES.index(n) for n in TWIST_NAMES]
@@ -45,8 +52,14 @@ def convert_actions(actions: np.ndarray, states: np.ndarray, episodes: np.ndarra
     return out.astype(np.float32)
 
 
-def convert_dataset(src_repo_id: str, src_root: Path, dst_repo_id: str, dst_root: Path,
-                    gains: ImpedanceGains, law: WrenchLawGains | None = None) -> Path:
+def convert_dataset(
+    src_repo_id: str,
+    src_root: Path,
+    dst_repo_id: str,
+    dst_root: Path,
+    gains: ImpedanceGains,
+    law: WrenchLawGains | None = None,
+) -> Path:
     """Write the converted dataset to `dst_root`; returns it."""
     from lerobot.datasets.dataset_tools import modify_features, recompute_stats
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -98,8 +111,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--kp-angular", type=float, default=d.kp_angular_nm_rad[0], help="Nm/rad")
     p.add_argument("--kd-linear", type=float, default=d.kd_linear_ns_m[0], help="Ns/m")
     p.add_argument("--kd-angular", type=float, default=d.kd_angular_nms_rad[0], help="Nms/rad")
-    p.add_argument("--no-law-damping", action="store_true",
-                   help="do not account for the execution law's -Kd xdot (bare impedance wrench)")
+    p.add_argument(
+        "--no-law-damping",
+        action="store_true",
+        help="do not account for the execution law's -Kd xdot (bare impedance wrench)",
+    )
     a = p.parse_args(argv)
     gains = ImpedanceGains((a.kp_linear,) * 3, (a.kp_angular,) * 3, (a.kd_linear,) * 3, (a.kd_angular,) * 3)
     law = None if a.no_law_damping else WrenchLawGains()

@@ -142,8 +142,15 @@ def main(argv: list[str] | None = None) -> None:
     print(report)
 
 
-def summarize(out: Path, dataset_root: Path, checkpoint: Path, eval_dir: Path, episode_log: Path,
-              timings: dict[str, float], args: argparse.Namespace) -> str:
+def summarize(
+    out: Path,
+    dataset_root: Path,
+    checkpoint: Path,
+    eval_dir: Path,
+    episode_log: Path,
+    timings: dict[str, float],
+    args: argparse.Namespace,
+) -> str:
     """Success rate with its 95 % Wilson interval and the median p99 contact force; also written to report.md."""
     import numpy as np
 
@@ -163,7 +170,7 @@ def summarize(out: Path, dataset_root: Path, checkpoint: Path, eval_dir: Path, e
         f"- evaluation: lerobot-eval, {n} episodes at 50 Hz, {args.n_action_steps} actions per inference, "
         f"seeds from {args.eval_seed}; {eval_dir / 'eval_info.json'}",
         f"- per-episode contact forces: {episode_log}",
-        f"- videos: {videos[0] if videos else 'none'}{' (+%d more)' % (len(videos) - 1) if len(videos) > 1 else ''}",
+        f"- videos: {videos[0] if videos else 'none'}{f' (+{len(videos) - 1} more)' if len(videos) > 1 else ''}",
         f"- wall time: generate {timings['generate_s']:.0f} s, train {timings['train_s']:.0f} s, "
         f"eval {timings['eval_s']:.0f} s",
     ]

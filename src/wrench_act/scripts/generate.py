@@ -100,7 +100,9 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
     return dataset, state
 
 
-def _run_episode(robot: UR5eFollower, teleop: UR5eBilateralLeader | UR5eVRPose, dataset, cfg: GenerateConfig, seed: int) -> dict:
+def _run_episode(
+    robot: UR5eFollower, teleop: UR5eBilateralLeader | UR5eVRPose, dataset, cfg: GenerateConfig, seed: int
+) -> dict:
     """One attempt from a fresh scene; frames go to the dataset buffer. Returns the attempt's record."""
     from lerobot.utils.feature_utils import build_dataset_frame
 

@@ -79,7 +79,9 @@ class TwinLeaderArm:
         )
 
     def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
-        raise NotImplementedError("the leader is moved by its operator and servoed to the follower, not force-commanded")
+        raise NotImplementedError(
+            "the leader is moved by its operator and servoed to the follower, not force-commanded"
+        )
 
     def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
         raise NotImplementedError("the leader is servoed to the follower; it takes no pose actions")

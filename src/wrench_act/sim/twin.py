@@ -43,7 +43,9 @@ class Ur5eTwin:
         self.model.opt.timestep = config.physics.inner_period_s
         self.data = mujoco.MjData(self.model)
         self._bind()
-        self.force_mode = ForceModeController(config.force_mode, config.physics.admittance, config.physics.inner_period_s)
+        self.force_mode = ForceModeController(
+            config.force_mode, config.physics.admittance, config.physics.inner_period_s
+        )
         self._renderer: mujoco.Renderer | None = None
         self._rng = np.random.default_rng(config.seed)
         self.episode_index = -1

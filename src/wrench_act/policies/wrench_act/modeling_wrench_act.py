@@ -12,9 +12,8 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from torch import nn
-
 from lerobot.policies.act.modeling_act import ACTPolicy
+from torch import nn
 
 from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 from typing import Any
 
 import torch
-
 from lerobot.policies.act.processor_act import make_act_pre_post_processors
 from lerobot.processor import PolicyAction, PolicyProcessorPipeline
 

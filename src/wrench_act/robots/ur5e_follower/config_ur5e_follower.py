@@ -39,7 +39,6 @@ class UR5eFollowerConfig(RobotConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         from wrench_act.backends import check_backend
-
         from wrench_act.features import action_names
 
         check_backend(self.backend)

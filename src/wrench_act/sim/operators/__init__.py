@@ -1,7 +1,7 @@
 """Scripted operators: the simulated person at the leader's handle, one module per task."""
 
-from wrench_act.sim.operators.connector_insertion import ConnectorInsertionOperator, ConnectorInsertionVROperator
 from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
+from wrench_act.sim.operators.connector_insertion import ConnectorInsertionOperator, ConnectorInsertionVROperator
 from wrench_act.sim.operators.peg_insertion import PegInsertionOperator
 from wrench_act.sim.operators.peg_insertion_vr import PegInsertionVROperator
 from wrench_act.sim.operators.pen_writing import PenWritingOperator, PenWritingVROperator

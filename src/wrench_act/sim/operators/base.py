@@ -8,7 +8,6 @@ import numpy as np
 from wrench_act.spatial import rotation_error, rotvec_to_matrix
 
 
-
 @dataclass
 class OperatorInput:
     """One observation of the operator (base frame, m, rad, N)."""

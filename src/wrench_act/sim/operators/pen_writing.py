@@ -66,7 +66,6 @@ class _PenPhases:
 
 
 class PenWritingOperator(_PenPhases, ScriptedOperator):
-
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
         target, _ = _phase_update(self, obs, p)
@@ -88,7 +87,6 @@ class PenWritingOperator(_PenPhases, ScriptedOperator):
 
 
 class PenWritingVROperator(_PenPhases, ScriptedPoseOperator):
-
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
         target, _ = _phase_update(self, obs, p)
