@@ -105,3 +105,24 @@ def test_resuming_with_another_seed_is_refused(generated: Path) -> None:
 
 def test_generator_cli_is_installed() -> None:
     assert (BIN / "wrench-act-generate").exists()
+
+
+def test_hub_push_goes_to_the_network_boundary_and_keeps_the_dataset(tmp_path: Path) -> None:
+    """Offline, the real push path reaches the hub API and fails cleanly; the local dataset stays complete."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root = tmp_path / "ds"
+    proc = run_cli(
+        "wrench-act-generate",
+        "--repo-id=wrench-act-tests/push_probe",
+        f"--root={root}",
+        "--num-episodes=1",
+        f"--camera-height={H}",
+        f"--camera-width={W}",
+        "--vcodec=h264",
+        "--push-to-hub",
+    )
+    assert proc.returncode != 0
+    assert "pushing wrench-act-tests/push_probe to the Hugging Face hub failed" in proc.stdout
+    assert "OfflineModeIsEnabled" in proc.stdout and "huggingface.co" in proc.stdout
+    assert LeRobotDataset("wrench-act-tests/push_probe", root=root).num_episodes == 1

@@ -174,3 +174,18 @@ def test_vr_teleop_records_a_pose_action_dataset(tmp_path: Path) -> None:
     features = json.loads((root / "meta" / "info.json").read_text())["features"]
     assert features["action"]["names"] == ["ee.x", "ee.y", "ee.z", "ee.wx", "ee.wy", "ee.wz", "gripper.pos"]
     assert features["observation.state"]["names"] == list(STATE_NAMES)
+
+
+def test_lerobot_teleoperate_runs_the_bilateral_pair_on_the_twin() -> None:
+    proc = run_cli(
+        "lerobot-teleoperate",
+        "--robot.type=ur5e_follower",
+        "--robot.camera_height=32",
+        "--robot.camera_width=48",
+        "--teleop.type=ur5e_bilateral_leader",
+        "--fps=50",
+        "--teleop_time_s=2",
+        timeout_s=300,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout

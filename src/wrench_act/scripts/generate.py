@@ -179,7 +179,13 @@ def generate(cfg: GenerateConfig) -> Path:
         robot.disconnect()
         teleop.disconnect()
     if cfg.push_to_hub:
-        dataset.push_to_hub(private=cfg.private)
+        try:
+            dataset.push_to_hub(private=cfg.private)
+        except Exception as e:
+            raise RuntimeError(
+                f"pushing {cfg.repo_id} to the Hugging Face hub failed ({type(e).__name__}: {e}); "
+                f"the dataset is complete on disk at {cfg.root}, push it again later"
+            ) from e
     return cfg.root
 
 

@@ -19,9 +19,13 @@ from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.spatial import unwrap_rotvec
 
+# Simulated time force mode runs on zero wrench when stopping, as forceModeStop's stopl brings the arm to rest (s).
+STOP_SETTLE_S = 0.2
+
 
 class TwinFollowerArm:
-    """Simulated follower in force mode; every cycle's wrench comes from `WrenchCommandLoop.tick`."""
+    """Simulated follower in force mode; every cycle's wrench comes from the command loop's `tick` (wrench or pose
+    action space), so it has passed the safety layer."""
 
     def __init__(
         self,
@@ -42,7 +46,6 @@ class TwinFollowerArm:
         else:
             raise ValueError(f"unknown action_space {action_space!r}; available: ['wrench', 'pose']")
         self.twin: Ur5eTwin | None = None
-        self._cycles_per_command = round(config.physics.control_period_s / config.physics.inner_period_s)
         self._last_command_wall_s: float | None = None
         self._rotvec_ref: np.ndarray | None = None
         self._total_time_s = 0.0
@@ -65,7 +68,7 @@ class TwinFollowerArm:
             self._link_lost = True
             # What the controller does when its client vanishes: its watchdog ends force mode.
             self.loop.clear()
-            for _ in range(round(0.2 / self.config.physics.inner_period_s)):
+            for _ in range(round(STOP_SETTLE_S / self.config.physics.inner_period_s)):
                 self.twin.step(self.loop.tick)
         if self._link_lost:
             raise ArmConnectionLostError(
@@ -144,7 +147,7 @@ class TwinFollowerArm:
         if self.twin is None or self._link_lost:
             return
         self.loop.clear()
-        self.advance(0.2)
+        self.advance(STOP_SETTLE_S)
         self.twin.force_mode.reset()
 
     def disconnect(self) -> None:
