@@ -2,12 +2,14 @@
 
 from wrench_act.sim.tasks.base import Task
 from wrench_act.sim.tasks.connector_insertion import ConnectorInsertion
+from wrench_act.sim.tasks.fuse_clipping import FuseClipping
 from wrench_act.sim.tasks.peg_insertion import PegInsertion
 from wrench_act.sim.tasks.pen_writing import PenWriting, PenWritingRaised
 
 TASKS: dict[str, type[Task]] = {
     "peg_insertion": PegInsertion,
     "connector_insertion": ConnectorInsertion,
+    "fuse_clipping": FuseClipping,
     "pen_writing": PenWriting,
     "pen_writing_raised": PenWritingRaised,
 }

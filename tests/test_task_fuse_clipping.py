@@ -1,0 +1,88 @@
+"""Fuse clipping's rule: picked with a real friction grasp, snapped by a firm push, seated and released."""
+
+import pytest
+
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.operators import make_operator
+from wrench_act.sim.operators.base import OperatorInput
+from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
+from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
+
+
+def _run_bilateral(press_force_n: float, seed: int = 1, steps: int = 900) -> UR5eFollower:
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            task="fuse_clipping", seed=seed, camera_height=16, camera_width=16, twin_id=f"fuse-{press_force_n}"
+        )
+    )
+    robot.connect()
+    robot.cameras = {}
+    operator = make_operator("fuse_clipping", seed=seed)
+    operator.params.press_force_n = press_force_n
+    twin = robot.arm.twin
+    for _ in range(steps):
+        s = robot.arm.read_state()
+        wrench, gripper = operator.act(OperatorInput(twin.time_s, s.tcp_pose, s.tcp_twist, s.tcp_wrench, twin.goal()))
+        robot.arm.command_wrench(wrench, gripper)
+        if twin.is_success():
+            break
+    return robot
+
+
+def test_a_firm_push_snaps_the_clip_and_the_released_fuse_counts() -> None:
+    robot = _run_bilateral(press_force_n=25.0)
+    twin = robot.arm.twin
+    assert twin.task.snapped and twin.is_success()
+    robot.disconnect()
+
+
+def test_a_gentle_push_leaves_the_fuse_on_the_unsnapped_clip() -> None:
+    robot = _run_bilateral(press_force_n=8.0, steps=800)
+    twin = robot.arm.twin
+    goal = twin.goal()
+    assert not twin.task.snapped and not twin.is_success()
+    assert goal["fuse_bottom"][2] - goal["seat"][2] == pytest.approx(0.006, abs=0.0015)  # resting on the clip plate
+    robot.disconnect()
+
+
+def test_a_fuse_still_held_in_the_gripper_does_not_count() -> None:
+    robot = _run_bilateral(press_force_n=25.0)
+    twin = robot.arm.twin
+    twin.task.snapped = True
+    # Close the gripper on the seated fuse again: held, so not a success even though it is clipped.
+    for _ in range(30):
+        robot.arm.command_wrench([0.0] * 6, 1.0)
+    assert twin.task.is_held(twin.model, twin.data)
+    assert not twin.is_success()
+    robot.disconnect()
+
+
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_both_operator_styles_clip_the_fuse(style: str) -> None:
+    twin_id = f"fuse-op-{style}"
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            task="fuse_clipping",
+            seed=3,
+            camera_height=16,
+            camera_width=16,
+            action_space="wrench" if style == "bilateral" else "pose",
+            twin_id=twin_id,
+        )
+    )
+    teleop = (
+        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="fuse_clipping", seed=3, twin_id=twin_id))
+        if style == "bilateral"
+        else UR5eVRPose(UR5eVRPoseConfig(task="fuse_clipping", seed=3, twin_id=twin_id))
+    )
+    teleop.connect()
+    robot.connect()
+    robot.cameras = {}
+    for _ in range(1000):
+        robot.get_observation()
+        robot.send_action(teleop.get_action())
+        if robot.arm.twin.is_success():
+            break
+    assert robot.arm.twin.is_success()
+    robot.disconnect()
+    teleop.disconnect()
