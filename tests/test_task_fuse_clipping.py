@@ -41,7 +41,7 @@ def test_a_gentle_push_leaves_the_fuse_on_the_unsnapped_clip() -> None:
     twin = robot.arm.twin
     goal = twin.goal()
     assert not twin.task.snapped and not twin.is_success()
-    assert goal["fuse_bottom"][2] - goal["seat"][2] == pytest.approx(0.006, abs=0.0015)  # resting on the clip plate
+    assert goal["part_bottom"][2] - goal["place"][2] == pytest.approx(0.006, abs=0.0015)  # resting on the clip plate
     robot.disconnect()
 
 

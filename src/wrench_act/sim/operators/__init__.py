@@ -2,15 +2,21 @@
 
 from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
 from wrench_act.sim.operators.connector_insertion import ConnectorInsertionOperator, ConnectorInsertionVROperator
-from wrench_act.sim.operators.fuse_clipping import FuseClippingOperator, FuseClippingVROperator
 from wrench_act.sim.operators.peg_insertion import PegInsertionOperator
 from wrench_act.sim.operators.peg_insertion_vr import PegInsertionVROperator
 from wrench_act.sim.operators.pen_writing import PenWritingOperator, PenWritingVROperator
+from wrench_act.sim.operators.pick_and_place import (
+    FanInsertionOperator,
+    FanInsertionVROperator,
+    FuseClippingOperator,
+    FuseClippingVROperator,
+)
 
 OPERATORS: dict[str, type[ScriptedOperator]] = {
     "peg_insertion": PegInsertionOperator,
     "connector_insertion": ConnectorInsertionOperator,
     "fuse_clipping": FuseClippingOperator,
+    "fan_insertion": FanInsertionOperator,
     "pen_writing": PenWritingOperator,
     "pen_writing_raised": PenWritingOperator,
 }
@@ -18,6 +24,7 @@ VR_OPERATORS: dict[str, type[ScriptedPoseOperator]] = {
     "peg_insertion": PegInsertionVROperator,
     "connector_insertion": ConnectorInsertionVROperator,
     "fuse_clipping": FuseClippingVROperator,
+    "fan_insertion": FanInsertionVROperator,
     "pen_writing": PenWritingVROperator,
     "pen_writing_raised": PenWritingVROperator,
 }

@@ -2,6 +2,7 @@
 
 from wrench_act.sim.tasks.base import Task
 from wrench_act.sim.tasks.connector_insertion import ConnectorInsertion
+from wrench_act.sim.tasks.fan_insertion import FanInsertion
 from wrench_act.sim.tasks.fuse_clipping import FuseClipping
 from wrench_act.sim.tasks.peg_insertion import PegInsertion
 from wrench_act.sim.tasks.pen_writing import PenWriting, PenWritingRaised
@@ -10,6 +11,7 @@ TASKS: dict[str, type[Task]] = {
     "peg_insertion": PegInsertion,
     "connector_insertion": ConnectorInsertion,
     "fuse_clipping": FuseClipping,
+    "fan_insertion": FanInsertion,
     "pen_writing": PenWriting,
     "pen_writing_raised": PenWritingRaised,
 }

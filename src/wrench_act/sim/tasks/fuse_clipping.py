@@ -109,8 +109,9 @@ class FuseClipping(Task):
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         return {
             "tool_rotation": TOOL_DOWN,
-            "fuse_top": data.site_xpos[self._top_id].copy(),
-            "fuse_bottom": data.site_xpos[self._bottom_id].copy(),
-            "seat": data.site_xpos[self._seat_id].copy(),
-            "snapped": np.array(self.snapped),
+            "part_top": data.site_xpos[self._top_id].copy(),
+            "part_bottom": data.site_xpos[self._bottom_id].copy(),
+            "place": data.site_xpos[self._seat_id].copy(),  # where the part's bottom goes
+            "entry": data.site_xpos[self._seat_id] + np.array([0.0, 0.0, 0.006]),  # the clip plate it lands on
+            "done": np.array(self.snapped),  # what the person waits for before letting go
         }

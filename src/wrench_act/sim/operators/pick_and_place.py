@@ -1,8 +1,9 @@
-"""Scripted people clipping the fuse: with the bilateral leader (deliberate force) and with a VR controller (pose).
+"""Scripted people picking a part and placing it with force: fuse clipping and fan insertion, both styles.
 
-Both: open the gripper above the fuse, lower until the housing touches the fuse top, close, lift, carry it over
-the rail's seat, lower onto the clip, press until it snaps (bilateral: a 25 N push; VR: aim 5 cm below, which
-the 500 N/m impedance turns into ~25 N), open the gripper and retreat.
+Phases: open above the part; lower until the gripper housing touches the part top; close; lift; carry the part
+over its place (aiming with the part's own position in the hand); lower onto the entry (the clip plate, the
+rib's top); push (bilateral: a deliberate force; VR: aim below, which the 500 N/m impedance turns into force)
+until the task is done (clip snapped, prongs seated); open; retreat.
 """
 
 from dataclasses import dataclass
@@ -13,12 +14,12 @@ from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, Scrip
 from wrench_act.spatial import matrix_to_rotvec, unwrap_rotvec
 
 PALM_ABOVE_TCP_M = 0.075  # the gripper housing's lower face, above the tcp site
-FUSE_HEIGHT_M = 0.09
 
 
 @dataclass
-class FuseOperatorParams:
+class PickPlaceParams:
     carry_height_m: float = 0.13  # tcp height while carrying
+    align_tolerance_m: float = 0.0015  # part-to-place horizontal error before lowering
     hand_stiffness_n_m: float = 250.0
     hand_damping_ns_m: float = 15.0
     max_hand_force_n: float = 30.0
@@ -32,12 +33,16 @@ class FuseOperatorParams:
     release_time_s: float = 0.5
 
 
-class _FusePhases:
+class _PickPlacePhases:
     """The phase machine shared by both styles: a tcp target point, a gripper command and a vertical intent."""
 
-    def __init__(self, seed: int = 0, params: FuseOperatorParams | None = None) -> None:
-        self.params = params or FuseOperatorParams()
+    def __init__(self, seed: int = 0, params: PickPlaceParams | None = None) -> None:
+        self.params = params or self.default_params()
         super().__init__(seed)
+
+    @staticmethod
+    def default_params() -> PickPlaceParams:
+        return PickPlaceParams()
 
     def reset(self) -> None:
         self.phase, self._since = "approach", 0.0
@@ -51,10 +56,10 @@ class _FusePhases:
         tcp, t = obs.tcp_pose[:3], obs.time_s
         slow = np.linalg.norm(obs.tcp_twist[:3]) < 0.01
         contact = obs.tcp_wrench[2] < -2.0
-        top, seat = g["fuse_top"], g["seat"]
-        on_plate_tcp_z = seat[2] + 0.006 + FUSE_HEIGHT_M - PALM_ABOVE_TCP_M
+        top, bottom = g["part_top"], g["part_bottom"]
+        hand_offset = tcp - bottom  # the part's bottom as held in the hand
         if self.phase == "approach":
-            # Fingertips clear of the fuse top before the open fingers come down around it.
+            # Fingertips clear of the part top before the open fingers come down around it.
             target = np.array([top[0], top[1], top[2] + 0.02])
             if np.linalg.norm(target - tcp) < 0.002 and slow:
                 self._go("descend", t)
@@ -73,20 +78,23 @@ class _FusePhases:
             if tcp[2] > p.carry_height_m - 0.01:
                 self._go("transfer", t)
             return target, 1.0, "spring"
+        place, entry = g["place"], g["entry"]
         if self.phase == "transfer":
-            target = np.array([seat[0], seat[1], p.carry_height_m])
-            if np.linalg.norm(target[:2] - tcp[:2]) < 0.0015 and slow:
+            target = np.array([place[0] + hand_offset[0], place[1] + hand_offset[1], p.carry_height_m])
+            if np.linalg.norm(place[:2] - bottom[:2]) < p.align_tolerance_m and slow:
                 self._go("lower", t)
             return target, 1.0, "spring"
         if self.phase == "lower":
-            target = np.array([seat[0], seat[1], on_plate_tcp_z])
-            if contact and tcp[2] < on_plate_tcp_z + 0.003:
+            target = np.concatenate([place[:2] + hand_offset[:2], [entry[2] + hand_offset[2]]])
+            if bool(g["done"]):  # well aligned, it went home without a push
+                self._go("release", t)
+            elif contact and bottom[2] < entry[2] + 0.003:
                 self._go("press", t)
             return target, 1.0, "touch"
         if self.phase == "press":
-            if bool(g["snapped"]):
+            if bool(g["done"]):
                 self._go("release", t)
-            return np.array([seat[0], seat[1], on_plate_tcp_z]), 1.0, "press"
+            return np.concatenate([place[:2] + hand_offset[:2], [entry[2] + hand_offset[2]]]), 1.0, "press"
         if self.phase == "release":
             if t - self._since > p.release_time_s:
                 self._go("retreat", t)
@@ -94,7 +102,7 @@ class _FusePhases:
         return np.array([tcp[0], tcp[1], p.carry_height_m]), 0.0, "spring"
 
 
-class FuseClippingOperator(_FusePhases, ScriptedOperator):
+class _BilateralPickPlace(_PickPlacePhases, ScriptedOperator):
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
         target, gripper, mode = self.plan(obs)
@@ -113,7 +121,7 @@ class FuseClippingOperator(_FusePhases, ScriptedOperator):
         return np.concatenate([force, torque]), gripper
 
 
-class FuseClippingVROperator(_FusePhases, ScriptedPoseOperator):
+class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
         target, gripper, mode = self.plan(obs)
@@ -129,3 +137,24 @@ class FuseClippingVROperator(_FusePhases, ScriptedPoseOperator):
             target[2] -= p.vr_press_depth_m
         rotvec = unwrap_rotvec(matrix_to_rotvec(obs.goal["tool_rotation"]), obs.tcp_pose[3:])
         return np.concatenate([target, rotvec]), gripper
+
+
+class FuseClippingOperator(_BilateralPickPlace):
+    """Bilateral: a deliberate 25 N push snaps the 15 N clip."""
+
+
+class FuseClippingVROperator(_VRPickPlace):
+    """VR: aim 5 cm below the clip plate (~25 N of impedance push)."""
+
+
+def _fan_params() -> PickPlaceParams:
+    # The slot leaves 0.5 mm a side: align finely, then push gently (the prongs only have to slide).
+    return PickPlaceParams(align_tolerance_m=0.0003, press_force_n=6.0, vr_press_depth_m=0.012)
+
+
+class FanInsertionOperator(_BilateralPickPlace):
+    default_params = staticmethod(_fan_params)
+
+
+class FanInsertionVROperator(_VRPickPlace):
+    default_params = staticmethod(_fan_params)
