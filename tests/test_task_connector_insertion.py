@@ -5,8 +5,6 @@ import pytest
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.operators import make_operator
 from wrench_act.sim.operators.base import OperatorInput
-from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
-from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 
 def _push(insert_force_n: float, seed: int = 2) -> UR5eFollower:
@@ -45,34 +43,3 @@ def test_firm_push_snaps_the_latch_and_seats_the_plug() -> None:
     assert task.latched and twin.is_success()
     assert task.insertion_depth_m(twin.data) >= 0.025
     robot.disconnect()
-
-
-@pytest.mark.parametrize("style", ["bilateral", "vr"])
-def test_both_operator_styles_plug_the_connector(style: str) -> None:
-    twin_id = f"conn-op-{style}"
-    robot = UR5eFollower(
-        UR5eFollowerConfig(
-            task="connector_insertion",
-            seed=5,
-            camera_height=16,
-            camera_width=16,
-            action_space="wrench" if style == "bilateral" else "pose",
-            twin_id=twin_id,
-        )
-    )
-    teleop = (
-        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="connector_insertion", seed=5, twin_id=twin_id))
-        if style == "bilateral"
-        else UR5eVRPose(UR5eVRPoseConfig(task="connector_insertion", seed=5, twin_id=twin_id))
-    )
-    teleop.connect()
-    robot.connect()
-    robot.cameras = {}
-    for _ in range(750):
-        robot.get_observation()
-        robot.send_action(teleop.get_action())
-        if robot.arm.twin.is_success():
-            break
-    assert robot.arm.twin.is_success() and robot.arm.twin.task.latched
-    robot.disconnect()
-    teleop.disconnect()

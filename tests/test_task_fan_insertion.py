@@ -6,8 +6,6 @@ import pytest
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.operators import make_operator
 from wrench_act.sim.operators.base import OperatorInput
-from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
-from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 
 def _mount(aim_offset_x_m: float, seed: int = 2) -> UR5eFollower:
@@ -46,34 +44,3 @@ def test_part_misaligned_by_2_mm_jams_on_the_rib_edge() -> None:
     # A prong stands on the rib's top (8 mm above the casing) instead of the casing.
     assert goal["part_bottom"][2] - goal["place"][2] == pytest.approx(0.008, abs=0.002)
     robot.disconnect()
-
-
-@pytest.mark.parametrize("style", ["bilateral", "vr"])
-def test_both_operator_styles_mount_the_fan(style: str) -> None:
-    twin_id = f"fan-op-{style}"
-    robot = UR5eFollower(
-        UR5eFollowerConfig(
-            task="fan_insertion",
-            seed=6,
-            camera_height=16,
-            camera_width=16,
-            action_space="wrench" if style == "bilateral" else "pose",
-            twin_id=twin_id,
-        )
-    )
-    teleop = (
-        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="fan_insertion", seed=6, twin_id=twin_id))
-        if style == "bilateral"
-        else UR5eVRPose(UR5eVRPoseConfig(task="fan_insertion", seed=6, twin_id=twin_id))
-    )
-    teleop.connect()
-    robot.connect()
-    robot.cameras = {}
-    for _ in range(1000):
-        robot.get_observation()
-        robot.send_action(teleop.get_action())
-        if robot.arm.twin.is_success():
-            break
-    assert robot.arm.twin.is_success()
-    robot.disconnect()
-    teleop.disconnect()

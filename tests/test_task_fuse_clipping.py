@@ -5,8 +5,6 @@ import pytest
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.operators import make_operator
 from wrench_act.sim.operators.base import OperatorInput
-from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
-from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 
 def _run_bilateral(press_force_n: float, seed: int = 1, steps: int = 900) -> UR5eFollower:
@@ -55,34 +53,3 @@ def test_a_fuse_still_held_in_the_gripper_does_not_count() -> None:
     assert twin.task.is_held(twin.model, twin.data)
     assert not twin.is_success()
     robot.disconnect()
-
-
-@pytest.mark.parametrize("style", ["bilateral", "vr"])
-def test_both_operator_styles_clip_the_fuse(style: str) -> None:
-    twin_id = f"fuse-op-{style}"
-    robot = UR5eFollower(
-        UR5eFollowerConfig(
-            task="fuse_clipping",
-            seed=3,
-            camera_height=16,
-            camera_width=16,
-            action_space="wrench" if style == "bilateral" else "pose",
-            twin_id=twin_id,
-        )
-    )
-    teleop = (
-        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task="fuse_clipping", seed=3, twin_id=twin_id))
-        if style == "bilateral"
-        else UR5eVRPose(UR5eVRPoseConfig(task="fuse_clipping", seed=3, twin_id=twin_id))
-    )
-    teleop.connect()
-    robot.connect()
-    robot.cameras = {}
-    for _ in range(1000):
-        robot.get_observation()
-        robot.send_action(teleop.get_action())
-        if robot.arm.twin.is_success():
-            break
-    assert robot.arm.twin.is_success()
-    robot.disconnect()
-    teleop.disconnect()

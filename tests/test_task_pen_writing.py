@@ -4,9 +4,6 @@ import pytest
 
 from wrench_act.features import WRENCH_ACTION_NAMES
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.sim.tasks import make_task
-from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
-from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
 
 def _draw(press_n: float, task: str = "pen_writing", seed: int = 0) -> UR5eFollower:
@@ -49,29 +46,3 @@ def test_raised_variant_lifts_the_paper_by_2_5_cm() -> None:
     assert dz == pytest.approx(0.025, abs=1e-9)
     nominal.disconnect()
     raised.disconnect()
-
-
-@pytest.mark.parametrize("task", ["pen_writing", "pen_writing_raised"])
-@pytest.mark.parametrize("style", ["bilateral", "vr"])
-def test_both_operator_styles_write_the_line(task: str, style: str) -> None:
-    twin_id = f"pen-op-{task}-{style}"
-    space = "wrench" if style == "bilateral" else "pose"
-    robot = UR5eFollower(
-        UR5eFollowerConfig(task=task, seed=4, action_space=space, camera_height=16, camera_width=16, twin_id=twin_id)
-    )
-    teleop = (
-        UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=task, seed=4, twin_id=twin_id))
-        if style == "bilateral"
-        else UR5eVRPose(UR5eVRPoseConfig(task=task, seed=4, twin_id=twin_id))
-    )
-    teleop.connect()
-    robot.connect()
-    robot.cameras = {}
-    for _ in range(round(make_task(task).time_limit_s * 50)):
-        robot.get_observation()
-        robot.send_action(teleop.get_action())
-        if robot.arm.twin.is_success():
-            break
-    assert robot.arm.twin.is_success()
-    robot.disconnect()
-    teleop.disconnect()

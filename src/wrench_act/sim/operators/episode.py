@@ -1,0 +1,56 @@
+"""Run one scripted demonstration on the twin through the public robot and teleoperator classes."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
+from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
+
+STYLES = ("bilateral", "vr")
+
+
+@dataclass
+class ScriptedEpisode:
+    success: bool
+    sim_time_s: float  # to success, or the time limit
+    p99_force_n: float  # 99th percentile of the TCP force magnitude
+
+
+def run_scripted_episode(task: str, style: str, seed: int) -> ScriptedEpisode:
+    """One seeded episode of `task` by the scripted `style` operator, without cameras (the operators need none)."""
+    if style not in STYLES:
+        raise ValueError(f"unknown operator style {style!r}; available: {list(STYLES)}")
+    twin_id = f"scripted-{task}-{style}-{seed}"
+    robot = UR5eFollower(
+        UR5eFollowerConfig(
+            task=task,
+            seed=seed,
+            action_space="wrench" if style == "bilateral" else "pose",
+            camera_height=16,
+            camera_width=16,
+            twin_id=twin_id,
+        )
+    )
+    if style == "bilateral":
+        teleop = UR5eBilateralLeader(UR5eBilateralLeaderConfig(task=task, seed=seed, twin_id=twin_id))
+    else:
+        teleop = UR5eVRPose(UR5eVRPoseConfig(task=task, seed=seed, twin_id=twin_id))
+    teleop.connect()
+    robot.connect()
+    robot.cameras = {}
+    twin = robot.arm.twin
+    forces, success = [], False
+    try:
+        for _ in range(round(twin.task.time_limit_s * 50)):
+            obs = robot.get_observation()
+            forces.append(float(np.linalg.norm([obs["ft.fx"], obs["ft.fy"], obs["ft.fz"]])))
+            robot.send_action(teleop.get_action())
+            if twin.is_success():
+                success = True
+                break
+        return ScriptedEpisode(success, twin.time_s, float(np.percentile(forces, 99)))
+    finally:
+        robot.disconnect()
+        teleop.disconnect()
