@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from wrench_act.sim.tasks.base import Task
+from wrench_act.sim.tasks.contacts import normal_force_n
 from wrench_act.sim.tasks.peg_insertion import TOOL_IN_HOLE_FRAME
 
 
@@ -35,7 +36,6 @@ class ConnectorInsertion(Task):
         self.params = params or ConnectorParams()
         self.latched = False
         self._loaded_s = 0.0
-        self._force = np.zeros(6)
 
     def bind(self, model: mujoco.MjModel) -> None:
         self._socket_id = model.body("socket").id
@@ -60,13 +60,7 @@ class ConnectorInsertion(Task):
 
     def detent_force_n(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         """Normal force of the plug on the detent plate (N)."""
-        total = 0.0
-        for i in range(data.ncon):
-            c = data.contact[i]
-            if {c.geom1, c.geom2} == {self._plug_geom, self._detent_geom}:
-                mujoco.mj_contactForce(model, data, i, self._force)
-                total += self._force[0]
-        return total
+        return normal_force_n(model, data, {self._plug_geom}, {self._detent_geom})
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if self.latched:

@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from wrench_act.sim.tasks.base import Task
+from wrench_act.sim.tasks.contacts import GripperRelease, tilt_rad
 from wrench_act.sim.tasks.pen_writing import TOOL_DOWN
 
 
@@ -31,17 +32,13 @@ class FanInsertion(Task):
 
     def __init__(self, params: FanInsertionParams | None = None) -> None:
         self.params = params or FanInsertionParams()
-        self._force = np.zeros(6)
 
     def bind(self, model: mujoco.MjModel) -> None:
         self._casing_id = model.body("casing").id
         self._fan_body = model.body("fan").id
         self._fan_qpos = model.jnt_qposadr[model.joint("fan_free").id]
-        self._fan_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] == self._fan_body}
-        self._pads = {model.geom("left_finger_pad").id, model.geom("right_finger_pad").id}
-        self._finger_qpos = model.jnt_qposadr[model.joint("left_finger_joint").id]
-        self._open_half_gap_m = 0.035
-        self._half_width_m = float(model.geom_size[model.geom("fan_housing").id][1])
+        fan_geoms = {g for g in range(model.ngeom) if model.geom_bodyid[g] == self._fan_body}
+        self._release = GripperRelease(model, fan_geoms, float(model.geom_size[model.geom("fan_housing").id][1]))
         self._mount_id = model.site("mount").id
         self._top_id = model.site("fan_top").id
         self._bottom_id = model.site("fan_bottom").id
@@ -54,15 +51,7 @@ class FanInsertion(Task):
         data.qpos[self._fan_qpos : self._fan_qpos + 2] += rng.uniform(-p.part_xy_range_m, p.part_xy_range_m, 2)
 
     def is_held(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        for i in range(data.ncon):
-            c = data.contact[i]
-            if (c.geom1 in self._pads and c.geom2 in self._fan_geoms) or (
-                c.geom2 in self._pads and c.geom1 in self._fan_geoms
-            ):
-                mujoco.mj_contactForce(model, data, i, self._force)
-                if self._force[0] > 0.0:
-                    return True
-        return self._open_half_gap_m - data.qpos[self._finger_qpos] - self._half_width_m < 0.003
+        return self._release.is_held(model, data)
 
     def seated(self, data: mujoco.MjData) -> bool:
         bottom, mount = data.site_xpos[self._bottom_id], data.site_xpos[self._mount_id]
@@ -72,8 +61,7 @@ class FanInsertion(Task):
         )
 
     def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        z_axis = data.xmat[self._fan_body].reshape(3, 3)[:, 2]
-        tilt = float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+        tilt = tilt_rad(data, self._fan_body)
         return self.seated(data) and tilt <= self.params.max_tilt_rad and not self.is_held(model, data)
 
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:

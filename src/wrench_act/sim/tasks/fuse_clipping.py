@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from wrench_act.sim.tasks.base import Task
+from wrench_act.sim.tasks.contacts import GripperRelease, normal_force_n, tilt_rad
 from wrench_act.sim.tasks.pen_writing import TOOL_DOWN
 
 
@@ -37,7 +38,6 @@ class FuseClipping(Task):
         self.params = params or FuseClippingParams()
         self.snapped = False
         self._loaded_s = 0.0
-        self._force = np.zeros(6)
 
     def bind(self, model: mujoco.MjModel) -> None:
         self._rail_id = model.body("rail").id
@@ -45,11 +45,7 @@ class FuseClipping(Task):
         self._fuse_qpos = model.jnt_qposadr[model.joint("fuse_free").id]
         self._fuse_geom = model.geom("fuse").id
         self._detent_geom = model.geom("clip_detent").id
-        self._pads = {model.geom("left_finger_pad").id, model.geom("right_finger_pad").id}
-        self._finger_qpos = model.jnt_qposadr[model.joint("left_finger_joint").id]
-        # Pad faces sit at +-(open_half_gap - q); the fuse's grasped half-width is its geom's y half-size.
-        self._open_half_gap_m = 0.035
-        self._fuse_half_width_m = float(model.geom_size[self._fuse_geom][1])
+        self._release = GripperRelease(model, {self._fuse_geom}, float(model.geom_size[self._fuse_geom][1]))
         self._seat_id = model.site("seat").id
         self._top_id = model.site("fuse_top").id
         self._bottom_id = model.site("fuse_bottom").id
@@ -73,34 +69,22 @@ class FuseClipping(Task):
         self.snapped, self._loaded_s = False, 0.0
         self._set_clip(model, closed=True)
 
-    def _pair_force(self, model: mujoco.MjModel, data: mujoco.MjData, other: set[int]) -> float:
-        total = 0.0
-        for i in range(data.ncon):
-            c = data.contact[i]
-            g1, g2 = c.geom1, c.geom2
-            if (g1 == self._fuse_geom and g2 in other) or (g2 == self._fuse_geom and g1 in other):
-                mujoco.mj_contactForce(model, data, i, self._force)
-                total += self._force[0]
-        return total
-
     def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if self.snapped:
             return
-        loaded = self._pair_force(model, data, {self._detent_geom}) > self.params.snap_force_n
+        loaded = normal_force_n(model, data, {self._fuse_geom}, {self._detent_geom}) > self.params.snap_force_n
         self._loaded_s = self._loaded_s + model.opt.timestep if loaded else 0.0
         if self._loaded_s >= self.params.snap_time_s:
             self.snapped = True
             self._set_clip(model, closed=False)
 
     def is_held(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        pad_clearance = self._open_half_gap_m - data.qpos[self._finger_qpos] - self._fuse_half_width_m
-        return self._pair_force(model, data, self._pads) > 0.0 or pad_clearance < 0.003
+        return self._release.is_held(model, data)
 
     def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         p = self.params
         bottom, seat = data.site_xpos[self._bottom_id], data.site_xpos[self._seat_id]
-        fuse_z_axis = data.xmat[self._fuse_body].reshape(3, 3)[:, 2]
-        tilt = float(np.arccos(np.clip(fuse_z_axis[2], -1.0, 1.0)))
+        tilt = tilt_rad(data, self._fuse_body)
         on_rail = (
             abs(bottom[2] - seat[2]) <= 0.002 and float(np.linalg.norm(bottom[:2] - seat[:2])) <= p.seat_tolerance_m
         )

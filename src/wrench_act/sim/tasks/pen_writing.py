@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from wrench_act.sim.tasks.base import Task
+from wrench_act.sim.tasks.contacts import normal_force_n
 
 # The tool pointing down with tool x along base -y: the home orientation, which the person keeps while writing.
 TOOL_DOWN = np.array([[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -56,7 +57,6 @@ class PenWriting(Task):
         self._paper_top_id = model.site("paper_top").id
         self._pen_tip_id = model.site("pen_tip").id
         self._nominal_box_pos = model.body_pos[self._box_id].copy()
-        self._force = np.zeros(6)
 
     def randomize(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         r = self.params.box_xy_range_m
@@ -68,13 +68,7 @@ class PenWriting(Task):
 
     def contact_force_n(self, model: mujoco.MjModel, data: mujoco.MjData) -> float:
         """Normal force between pen and paper (N), summed over their contacts."""
-        total = 0.0
-        for i in range(data.ncon):
-            c = data.contact[i]
-            if {c.geom1, c.geom2} == {self._pen_geom, self._paper_geom}:
-                mujoco.mj_contactForce(model, data, i, self._force)
-                total += self._force[0]
-        return total
+        return normal_force_n(model, data, {self._pen_geom}, {self._paper_geom})
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         force = self.contact_force_n(model, data)
