@@ -81,3 +81,20 @@ def test_env_rejects_actions_of_the_wrong_size() -> None:
 def test_unknown_task_lists_the_available_ones() -> None:
     with pytest.raises(ValueError, match="peg_insertion"):
         WrenchActSimEnvConfig(task="juggling")
+
+
+def test_non_finite_gripper_command_is_rejected_and_holds_zero_wrench() -> None:
+    """The env path has no robot-side parsing: the backend itself must refuse a NaN gripper command."""
+    from wrench_act.errors import InvalidWrenchError
+
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W)
+    vec = cfg.create_envs(1)["wrench_act_sim"][0]
+    vec.reset(seed=[0])
+    vec.step(np.array([[8.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]]))
+    with pytest.raises(InvalidWrenchError, match="gripper"):
+        vec.step(np.array([[8.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.nan]]))
+    arm = vec.envs[0].unwrapped._arm
+    arm.advance(0.04)
+    assert np.isfinite(arm.twin.data.ctrl).all()
+    assert abs(arm.read_state().commanded_wrench[0]) < 2.0  # the 8 N target is gone; only damping remains
+    vec.close()

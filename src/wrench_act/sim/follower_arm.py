@@ -12,7 +12,7 @@ from wrench_act.arm.interface import ArmState
 from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
-from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError
+from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, InvalidWrenchError
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim import registry
 from wrench_act.sim.config_twin import TwinConfig
@@ -123,6 +123,9 @@ class TwinFollowerArm:
         if self.action_space != space:
             self.loop.clear()  # bad input still leaves the arm safe: nothing is held
             raise ValueError(f"this follower runs the {self.action_space!r} action space, not {space!r}")
+        if not np.isfinite(gripper_pos):
+            self.loop.clear()
+            raise InvalidWrenchError(f"non-finite gripper command {gripper_pos}; holding zero wrench")
         accepted = self.loop.set_target(target, twin.time_s)
         twin.set_gripper(gripper_pos)
         self.advance(self.config.physics.control_period_s)
