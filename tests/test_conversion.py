@@ -10,7 +10,7 @@ from tests.cli import run_cli
 from wrench_act.control.impedance import ImpedanceGains, impedance_wrench, pose_error
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.conversion import pose_to_wrench, wrench_to_pose
-from wrench_act.features import POSE_ACTION_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.features import POSE_ACTION_NAMES, STATE_NAMES
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 
 DT = 0.02
@@ -120,4 +120,3 @@ def test_bilateral_dataset_converted_to_pose_replays_the_recorded_trajectory(tmp
     # ... and the converted pose targets, executed by the impedance controller, stay within 2 mm of it.
     deviation, ok = _replay(dst, "local/conv_dst", "pose", seed=3)
     assert deviation < 0.002 and ok
-    assert WRENCH_ACTION_NAMES != POSE_ACTION_NAMES

@@ -56,9 +56,13 @@ def test_pose_target_inside_a_surface_presses_with_stiffness_times_offset() -> N
         tip_below_tcp = robot.get_observation()["ee.z"] - goal["peg_tip"][2]
         press = side.copy()
         press[2] = goal["hole_top"][2] + tip_below_tcp - 0.02
-        for _ in range(150):
+        for _ in range(125):
             robot.send_action(_pose_action(press))
-        fz = np.mean([robot.get_observation()["ft.fz"] for _ in range(1)])
+        readings = []
+        for _ in range(25):  # mean over the last 0.5 s, held on the surface
+            robot.send_action(_pose_action(press))
+            readings.append(robot.get_observation()["ft.fz"])
+        fz = float(np.mean(readings))
         assert fz == pytest.approx(-10.0, rel=0.1)
     finally:
         robot.disconnect()

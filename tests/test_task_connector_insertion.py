@@ -2,30 +2,13 @@
 
 import pytest
 
-from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.sim.operators import make_operator
-from wrench_act.sim.operators.base import OperatorInput
+from tests.operator_drive import drive_bilateral
+from wrench_act.robots.ur5e_follower import UR5eFollower
 
 
 def _push(insert_force_n: float, seed: int = 2) -> UR5eFollower:
-    """The bilateral strategy with a given insertion force, for 6 s."""
-    robot = UR5eFollower(
-        UR5eFollowerConfig(
-            task="connector_insertion", seed=seed, camera_height=16, camera_width=16, twin_id=f"conn-{insert_force_n}"
-        )
-    )
-    robot.connect()
-    robot.cameras = {}
-    operator = make_operator("connector_insertion", seed=seed)
-    operator.params.insert_force_n = insert_force_n
-    twin = robot.arm.twin
-    for _ in range(300):
-        state = robot.arm.read_state()
-        wrench, gripper = operator.act(
-            OperatorInput(twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench, twin.goal())
-        )
-        robot.arm.command_wrench(wrench, gripper)
-    return robot
+    """The bilateral strategy with a given insertion force, for up to 6 s."""
+    return drive_bilateral("connector_insertion", seed, 300, {"insert_force_n": insert_force_n})
 
 
 def test_gentle_push_stops_at_the_detent_and_fails() -> None:

@@ -3,31 +3,17 @@
 import numpy as np
 import pytest
 
-from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.sim.operators import make_operator
-from wrench_act.sim.operators.base import OperatorInput
+from tests.operator_drive import drive_bilateral
+from wrench_act.robots.ur5e_follower import UR5eFollower
 
 
 def _mount(aim_offset_x_m: float, seed: int = 2) -> UR5eFollower:
     """The bilateral strategy, aiming the part `aim_offset_x_m` across the rib from its true place."""
-    robot = UR5eFollower(
-        UR5eFollowerConfig(
-            task="fan_insertion", seed=seed, camera_height=16, camera_width=16, twin_id=f"fan-{aim_offset_x_m}"
-        )
-    )
-    robot.connect()
-    robot.cameras = {}
-    operator = make_operator("fan_insertion", seed=seed)
-    twin = robot.arm.twin
-    for _ in range(900):
-        s = robot.arm.read_state()
-        goal = twin.goal()
-        goal["place"] = goal["place"] + np.array([aim_offset_x_m, 0.0, 0.0])
-        wrench, gripper = operator.act(OperatorInput(twin.time_s, s.tcp_pose, s.tcp_twist, s.tcp_wrench, goal))
-        robot.arm.command_wrench(wrench, gripper)
-        if twin.is_success():
-            break
-    return robot
+
+    def misaim(goal: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {**goal, "place": goal["place"] + np.array([aim_offset_x_m, 0.0, 0.0])}
+
+    return drive_bilateral("fan_insertion", seed, 900, edit_goal=misaim)
 
 
 def test_aligned_part_slides_over_the_rib_and_is_mounted() -> None:

@@ -2,29 +2,12 @@
 
 import pytest
 
-from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.sim.operators import make_operator
-from wrench_act.sim.operators.base import OperatorInput
+from tests.operator_drive import drive_bilateral
+from wrench_act.robots.ur5e_follower import UR5eFollower
 
 
 def _run_bilateral(press_force_n: float, seed: int = 1, steps: int = 900) -> UR5eFollower:
-    robot = UR5eFollower(
-        UR5eFollowerConfig(
-            task="fuse_clipping", seed=seed, camera_height=16, camera_width=16, twin_id=f"fuse-{press_force_n}"
-        )
-    )
-    robot.connect()
-    robot.cameras = {}
-    operator = make_operator("fuse_clipping", seed=seed)
-    operator.params.press_force_n = press_force_n
-    twin = robot.arm.twin
-    for _ in range(steps):
-        s = robot.arm.read_state()
-        wrench, gripper = operator.act(OperatorInput(twin.time_s, s.tcp_pose, s.tcp_twist, s.tcp_wrench, twin.goal()))
-        robot.arm.command_wrench(wrench, gripper)
-        if twin.is_success():
-            break
-    return robot
+    return drive_bilateral("fuse_clipping", seed, steps, {"press_force_n": press_force_n})
 
 
 def test_a_firm_push_snaps_the_clip_and_the_released_fuse_counts() -> None:

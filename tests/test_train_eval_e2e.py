@@ -93,14 +93,9 @@ def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces
     assert videos and videos[0].stat().st_size > 1000
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="lerobot 0.6.1 lerobot-rollout keeps only robot features named *.pos / *.vel "
-    "(lerobot/rollout/context.py, observation_features_hw and action_features_hw), so it drops the wrench action "
-    "and 18 of the 19 state values; strict so that this test says when upstream lifts the filter",
-)
-def test_lerobot_rollout_drives_the_follower_twin_with_the_checkpoint(checkpoint: Path) -> None:
-    proc = run_cli(
+def _rollout(checkpoint: Path):
+    """Stock lerobot-rollout of the checkpoint on the follower twin for 1 s at 50 Hz."""
+    return run_cli(
         "lerobot-rollout",
         "--robot.type=ur5e_follower",
         f"--robot.camera_height={H}",
@@ -114,25 +109,23 @@ def test_lerobot_rollout_drives_the_follower_twin_with_the_checkpoint(checkpoint
         "--play_sounds=false",
         timeout_s=300,
     )
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="lerobot 0.6.1 lerobot-rollout keeps only robot features named *.pos / *.vel "
+    "(lerobot/rollout/context.py, observation_features_hw and action_features_hw), so it drops the wrench action "
+    "and 18 of the 19 state values; strict so that this test says when upstream lifts the filter",
+)
+def test_lerobot_rollout_drives_the_follower_twin_with_the_checkpoint(checkpoint: Path) -> None:
+    proc = _rollout(checkpoint)
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert "Traceback" not in proc.stdout
 
 
 def test_lerobot_rollout_failure_is_a_clear_error_that_leaves_zero_wrench(checkpoint: Path) -> None:
     """Until upstream keeps our features, rollout must fail loudly and safely, not drive the arm with a stale wrench."""
-    proc = run_cli(
-        "lerobot-rollout",
-        "--robot.type=ur5e_follower",
-        f"--robot.camera_height={H}",
-        f"--robot.camera_width={W}",
-        f"--policy.path={checkpoint}",
-        "--policy.device=cpu",
-        "--fps=50",
-        "--duration=1",
-        "--return_to_initial_position=false",
-        "--play_sounds=false",
-        timeout_s=300,
-    )
+    proc = _rollout(checkpoint)
     assert proc.returncode != 0
     assert "InvalidWrenchError" in proc.stdout and "holding zero wrench" in proc.stdout
     assert "force mode stopped" in proc.stdout
