@@ -10,39 +10,12 @@
 -->
 <mujoco model="ur5e_fan_insertion">
   <include file="ur5e_gripper.xml"/>
+  <include file="workcell.xml"/>
 
   <!-- Friction grasp: a higher impratio stops the slow creep soft contacts allow under a sustained load. -->
   <option impratio="10"/>
 
-  <statistic center="0.35 0 0.2" extent="1.0"/>
-
-  <visual>
-    <headlight diffuse="0.5 0.5 0.5" ambient="0.35 0.35 0.35" specular="0 0 0"/>
-    <quality shadowsize="0" offsamples="0"/>
-    <global offwidth="640" offheight="480" azimuth="150" elevation="-25"/>
-  </visual>
-
-  <default>
-    <default class="env">
-      <geom contype="1" conaffinity="15" condim="3" friction="0.6 0.005 0.0001"/>
-    </default>
-  </default>
-
-  <asset>
-    <texture name="table_tex" type="2d" builtin="checker" rgb1="0.55 0.45 0.35" rgb2="0.5 0.4 0.3" width="256" height="256"/>
-    <material name="table" texture="table_tex" texrepeat="8 8" reflectance="0"/>
-      </asset>
-
   <worldbody>
-    <light name="sun" pos="0.3 0 1.5" dir="0 0 -1" directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
-
-    <geom name="table" class="env" type="box" pos="0.3 0 -0.025" size="0.8 0.8 0.025" material="table"/>
-
-    <!-- Above the workspace, looking down (tilted 21 deg back towards the robot so the gripper does not hide the work). -->
-    <camera name="top" pos="0.8 0 0.9" xyaxes="0 1 0 -0.9320390859672263 0 0.3624596445427491" fovy="50"/>
-    <!-- From the -y side, slightly above the work, looking at (0.45, 0, 0.07): the work in view. -->
-    <camera name="side" pos="0.45 -0.42 0.16" xyaxes="1 0 0 0 0.20952908873087348 0.9778024140774095" fovy="50"/>
-
     <body name="pick_area" pos="0.40 -0.15 0">
       <geom name="pick_area" type="box" pos="0 0 0.0005" size="0.03 0.03 0.0005" contype="0" conaffinity="0" rgba="0.3 0.6 0.3 1"/>
     </body>
@@ -67,7 +40,6 @@
       <site name="fan_bottom" pos="0 0 -0.045" size="0.003" rgba="1 0 1 1" group="4"/>
     </body>
   </worldbody>
-
 
   <keyframe>
     <!--
