@@ -18,9 +18,10 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--episodes", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     args = p.parse_args()
     print(f"{'task':22s} {'style':10s} {'success':>9s} {'95% CI':>12s} {'median t':>9s} {'median p99 F':>13s}")
-    for task in TASKS:
+    for task in args.tasks:
         for style in STYLES:
             t0 = time.perf_counter()
             results = [run_scripted_episode(task, style, args.seed + k) for k in range(args.episodes)]

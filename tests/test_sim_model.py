@@ -146,28 +146,42 @@ def test_scene_steps_without_warnings(scene: mujoco.MjModel) -> None:
     assert np.linalg.norm(_peg_in_gripper_frame(model, data) - rel0) < 1e-3
 
 
-def test_peg_fits_hole_with_at_most_one_mm_clearance(scene: mujoco.MjModel) -> None:
-    m = scene
+def _box(m: mujoco.MjModel, name: str) -> tuple[np.ndarray, np.ndarray]:
+    g = m.geom(name)
+    assert g.type[0] == mujoco.mjtGeom.mjGEOM_BOX
+    return m.geom_pos[g.id].copy(), m.geom_size[g.id].copy()
 
-    def box(name: str) -> tuple[np.ndarray, np.ndarray]:
-        g = m.geom(name)
-        assert g.type[0] == mujoco.mjtGeom.mjGEOM_BOX
-        return m.geom_pos[g.id].copy(), m.geom_size[g.id].copy()
 
-    (p_px, s_px), (p_nx, s_nx) = box("hole_wall_px"), box("hole_wall_nx")
-    (p_py, s_py), (p_ny, s_ny) = box("hole_wall_py"), box("hole_wall_ny")
+def _hole_clearances_m(m: mujoco.MjModel) -> np.ndarray:
+    """Hole width minus peg width along the block's x and y axes (m), from the compiled wall boxes."""
+    (p_px, s_px), (p_nx, s_nx) = _box(m, "hole_wall_px"), _box(m, "hole_wall_nx")
+    (p_py, s_py), (p_ny, s_ny) = _box(m, "hole_wall_py"), _box(m, "hole_wall_ny")
     gap_x = (p_px[0] - s_px[0]) - (p_nx[0] + s_nx[0])
     gap_y = (p_py[1] - s_py[1]) - (p_ny[1] + s_ny[1])
-    _, s_peg = box("peg")
-    peg_width = 2 * s_peg[:2]
-    for gap, width in zip((gap_x, gap_y), peg_width):
-        clearance = gap - width
-        assert 0.0 < clearance <= 0.001 + 1e-12
+    _, s_peg = _box(m, "peg")
+    return np.array([gap_x, gap_y]) - 2 * s_peg[:2]
+
+
+def test_set_hole_clearance_changes_only_the_gap_around_the_peg() -> None:
+    from wrench_act.sim.tasks.peg_insertion import PegInsertion, PegInsertionParams
+
+    wide = PegInsertion(PegInsertionParams(clearance_m=0.0003)).build_model()
+    np.testing.assert_allclose(_hole_clearances_m(wide), [0.0003, 0.0003], atol=1e-12)
+    for m in (wide, PegInsertion().build_model()):
+        (p_px, s_px), (p_ny, s_ny) = _box(m, "hole_wall_px"), _box(m, "hole_wall_ny")
+        assert abs(p_px[0] + s_px[0] - 0.04) < 1e-12 and abs(p_ny[1] - s_ny[1] + 0.04) < 1e-12  # outer faces
+        assert abs(s_px[1] - 0.04) < 1e-12 and abs(s_px[2] - 0.015) < 1e-12
+
+
+def test_peg_fits_hole_with_a_twentieth_of_a_millimetre_clearance(scene: mujoco.MjModel) -> None:
+    m = scene
+    np.testing.assert_allclose(_hole_clearances_m(m), [0.00005, 0.00005], atol=1e-12)
     # Hole depth 0.03 m from hole_top to hole_bottom; the floor's top face is the hole bottom.
     top = m.site_pos[m.site("hole_top").id]
     bottom = m.site_pos[m.site("hole_bottom").id]
     assert abs(top[2] - bottom[2] - 0.03) < 1e-12
-    p_floor, s_floor = box("hole_floor")
+    p_floor, s_floor = _box(m, "hole_floor")
+    (p_px, s_px), (_, s_peg) = _box(m, "hole_wall_px"), _box(m, "peg")
     assert abs(p_floor[2] + s_floor[2] - bottom[2]) < 1e-12
     assert abs(p_px[2] + s_px[2] - top[2]) < 1e-12
     # The peg is longer than the hole is deep and its tip site is on its end face.

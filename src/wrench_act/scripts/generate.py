@@ -44,9 +44,13 @@ class GenerateConfig:
     hold_after_success_s: float = 0.5
     # Keep failed attempts too (they are usually discarded from demonstration data).
     keep_failures: bool = False
-    vcodec: str = "libsvtav1"
+    # H.264 rather than LeRobot's AV1 default: 10 peg episodes at 96x128 took 21 s instead of 34 s (start-up
+    # included) and 0.9 MB instead of 2.0 MB of video on the 2-core CPU; torchcodec decodes both.
+    vcodec: str = "h264"
     push_to_hub: bool = False
     private: bool = False
+    # Show a progress bar (off when several datasets are generated side by side).
+    progress: bool = True
 
 
 def _features(robot: UR5eFollower) -> dict:
@@ -158,7 +162,13 @@ def generate(cfg: GenerateConfig) -> Path:
     robot.connect()
     progress_path = cfg.root / "meta" / PROGRESS_FILE
     t0, sim_s = time.perf_counter(), 0.0
-    bar = tqdm(total=cfg.num_episodes, initial=dataset.num_episodes, desc=f"{cfg.task} {cfg.style} demos", unit="ep")
+    bar = tqdm(
+        total=cfg.num_episodes,
+        initial=dataset.num_episodes,
+        desc=f"{cfg.task} {cfg.style} demos",
+        unit="ep",
+        disable=not cfg.progress,
+    )
     try:
         while dataset.num_episodes < cfg.num_episodes:
             attempt = state["next_attempt"]

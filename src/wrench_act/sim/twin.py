@@ -39,7 +39,7 @@ class Ur5eTwin:
     def __init__(self, config: TwinConfig, task: Task | None = None) -> None:
         self.config = config
         self.task = task or make_task(config.task)
-        self.model = mujoco.MjModel.from_xml_path(str(self.task.scene_path))
+        self.model = self.task.build_model()
         self.model.opt.timestep = config.physics.inner_period_s
         self.data = mujoco.MjData(self.model)
         self._bind()

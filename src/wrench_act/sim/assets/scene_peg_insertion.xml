@@ -2,9 +2,11 @@
   Peg-in-hole scene for the UR5e twin.  World frame = robot base frame (DH frame 0), table top at z = 0.
 
   hole_block: fixed body (no joint); the Python side moves it per episode by writing model.body_pos.
-    Nominal (0.45, 0, 0).  0.08 x 0.08 x 0.03 m block of 4 box walls around a 0.021 m square through-hole
-    (1 mm total clearance around the 0.020 m square peg), plus a floor plate under the hole whose top face
-    is the hole bottom (z = 0 in the block frame, flush with the table).
+    Nominal (0.45, 0, 0).  0.08 x 0.08 x 0.03 m block of 4 box walls around a 0.02005 m square through-hole
+    (0.05 mm total clearance around the 0.020 m square peg: the tightest at which both scripted operators
+    still insert >= 90 %, benchmarks/peg_clearance.py; PegInsertionParams.clearance_m resizes it), plus a
+    floor plate under the hole whose top face is the hole bottom (z = 0 in the block frame, flush with the
+    table).
   peg: 0.020 x 0.020 x 0.060 m box, 0.05 kg, free joint.  The active weld peg_grasp stands for the
     operator-held grasp: the peg frame has the tool's axes, its centre 0.175 m from the flange along tool z,
     so peg_tip (the +z face, the lower face when the tool points down) is 0.04 m beyond the tcp site.
@@ -22,10 +24,10 @@
 
   <worldbody>
     <body name="hole_block" pos="0.45 0 0">
-      <geom name="hole_wall_px" class="env" type="box" pos="0.02525 0 0.015" size="0.01475 0.04 0.015" material="hole_block"/>
-      <geom name="hole_wall_nx" class="env" type="box" pos="-0.02525 0 0.015" size="0.01475 0.04 0.015" material="hole_block"/>
-      <geom name="hole_wall_py" class="env" type="box" pos="0 0.02525 0.015" size="0.0105 0.01475 0.015" material="hole_block"/>
-      <geom name="hole_wall_ny" class="env" type="box" pos="0 -0.02525 0.015" size="0.0105 0.01475 0.015" material="hole_block"/>
+      <geom name="hole_wall_px" class="env" type="box" pos="0.0250125 0 0.015" size="0.0149875 0.04 0.015" material="hole_block"/>
+      <geom name="hole_wall_nx" class="env" type="box" pos="-0.0250125 0 0.015" size="0.0149875 0.04 0.015" material="hole_block"/>
+      <geom name="hole_wall_py" class="env" type="box" pos="0 0.0250125 0.015" size="0.010025 0.0149875 0.015" material="hole_block"/>
+      <geom name="hole_wall_ny" class="env" type="box" pos="0 -0.0250125 0.015" size="0.010025 0.0149875 0.015" material="hole_block"/>
       <geom name="hole_floor" class="env" type="box" pos="0 0 -0.0025" size="0.04 0.04 0.0025" material="hole_block"/>
       <site name="hole_bottom" pos="0 0 0" size="0.003" rgba="1 1 0 1" group="4"/>
       <site name="hole_top" pos="0 0 0.03" size="0.003" rgba="1 1 0 1" group="4"/>

@@ -1,10 +1,12 @@
 """Run one scripted demonstration on the twin through the public robot and teleoperator classes."""
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
@@ -18,8 +20,11 @@ class ScriptedEpisode:
     p99_force_n: float  # 99th percentile of the TCP force magnitude
 
 
-def run_scripted_episode(task: str, style: str, seed: int) -> ScriptedEpisode:
-    """One seeded episode of `task` by the scripted `style` operator, without cameras (the operators need none)."""
+def run_scripted_episode(
+    task: str, style: str, seed: int, on_step: Callable[[Ur5eTwin], None] | None = None
+) -> ScriptedEpisode:
+    """One seeded episode of `task` by the scripted `style` operator, without cameras (the operators need none).
+    `on_step` sees the twin after every 20 ms step (to measure what the episode does to the scene)."""
     if style not in STYLES:
         raise ValueError(f"unknown operator style {style!r}; available: {list(STYLES)}")
     twin_id = f"scripted-{task}-{style}-{seed}"
@@ -47,6 +52,8 @@ def run_scripted_episode(task: str, style: str, seed: int) -> ScriptedEpisode:
             obs = robot.get_observation()
             forces.append(float(np.linalg.norm([obs["ft.fx"], obs["ft.fy"], obs["ft.fz"]])))
             robot.send_action(teleop.get_action())
+            if on_step is not None:
+                on_step(twin)
             if twin.is_success():
                 success = True
                 break

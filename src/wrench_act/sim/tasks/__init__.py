@@ -15,6 +15,15 @@ TASKS: dict[str, type[Task]] = {
     "pen_writing": PenWriting,
     "pen_writing_raised": PenWritingRaised,
 }
+# The paper's five tasks, on which demonstrations are collected; `pen_writing_raised` is evaluation only (the
+# box-height robustness ablation).
+TRAINING_TASKS: tuple[str, ...] = (
+    "peg_insertion",
+    "connector_insertion",
+    "fuse_clipping",
+    "fan_insertion",
+    "pen_writing",
+)
 
 
 def make_task(name: str) -> Task:
@@ -25,4 +34,4 @@ def make_task(name: str) -> Task:
         raise ValueError(f"unknown twin task {name!r}; available: {sorted(TASKS)}") from None
 
 
-__all__ = ["TASKS", "Task", "make_task"]
+__all__ = ["TASKS", "TRAINING_TASKS", "Task", "make_task"]

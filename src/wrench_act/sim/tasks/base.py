@@ -23,6 +23,10 @@ class Task(abc.ABC):
     def scene_path(self) -> Path:
         return ASSETS / self.scene_file
 
+    def build_model(self) -> mujoco.MjModel:
+        """Compile the task's scene; tasks with geometry parameters edit the scene before compiling."""
+        return mujoco.MjModel.from_xml_path(str(self.scene_path))
+
     @abc.abstractmethod
     def bind(self, model: mujoco.MjModel) -> None:
         """Resolve the names this task uses to ids, once."""
@@ -31,7 +35,7 @@ class Task(abc.ABC):
     def randomize(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         """Place the task's objects for a new episode (before mj_forward)."""
 
-    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:  # noqa: B027 (optional hook)
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Called after every 2 ms force-mode cycle: tasks with memory (a drawn line, a latched detent) track it."""
 
     @abc.abstractmethod

@@ -1,4 +1,4 @@
-"""Peg insertion: a square peg held in the gripper goes into a hole with at most 1 mm clearance.
+"""Peg insertion: a square peg held in the gripper goes into a square hole a fraction of a millimetre wider.
 
 Success rule: the peg tip is at least `success_depth_m` below the hole entrance and within the hole's
 clearance of the hole axis (it is in the hole, not pressed beside it).
@@ -26,6 +26,12 @@ class PegInsertionParams:
     success_depth_m: float = 0.02
     # Lateral tolerance of the tip from the hole axis (m): half the total clearance plus solver slack.
     lateral_tolerance_m: float = 0.002
+    # Total clearance, hole width minus peg width (m); None keeps the scene file's hole.
+    clearance_m: float | None = None
+
+
+# The four hole walls of the scene's block: (name, axis across the hole).
+HOLE_WALLS = (("hole_wall_px", 0), ("hole_wall_nx", 0), ("hole_wall_py", 1), ("hole_wall_ny", 1))
 
 
 class PegInsertion(Task):
@@ -36,6 +42,13 @@ class PegInsertion(Task):
 
     def __init__(self, params: PegInsertionParams | None = None) -> None:
         self.params = params or PegInsertionParams()
+
+    def build_model(self) -> mujoco.MjModel:
+        if self.params.clearance_m is None:
+            return super().build_model()
+        spec = mujoco.MjSpec.from_file(str(self.scene_path))
+        set_hole_clearance(spec, self.params.clearance_m)
+        return spec.compile()
 
     def bind(self, model: mujoco.MjModel) -> None:
         self._block_id = model.body("hole_block").id
@@ -66,3 +79,21 @@ class PegInsertion(Task):
             "hole_top": data.site_xpos[self._hole_top_id].copy(),
             "peg_tip": data.site_xpos[self._peg_tip_id].copy(),
         }
+
+
+def set_hole_clearance(spec: mujoco.MjSpec, clearance_m: float) -> None:
+    """Resize the block's walls so that the square hole is `clearance_m` wider than the peg; the block's outer
+    size, the walls' height and the hole's centre stay."""
+    if not 0.0 < clearance_m < 0.01:
+        raise ValueError(f"peg clearance must be in (0, 10 mm), got {clearance_m} m")
+    half_hole = spec.geom("peg").size[0] + clearance_m / 2
+    block_half = spec.geom("hole_wall_px").pos[0] + spec.geom("hole_wall_px").size[0]
+    wall_half = (block_half - half_hole) / 2
+    for name, across in HOLE_WALLS:
+        wall = spec.geom(name)
+        sign = 1.0 if name.endswith("p" + "xy"[across]) else -1.0
+        size, pos = np.array(wall.size), np.array(wall.pos)
+        size[across], pos[across] = wall_half, sign * (half_hole + wall_half)
+        if across == 1:
+            size[0] = half_hole  # the y walls close the gap between the x walls
+        wall.size, wall.pos = size, pos

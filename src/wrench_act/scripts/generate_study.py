@@ -1,0 +1,179 @@
+"""`wrench-act-generate-study`: the study's demonstration data in one command, every task in both styles.
+
+For each of the paper's five tasks it generates a bilateral dataset (wrench actions) and a VR-style dataset (pose
+actions) of the same size with `wrench-act-generate`, several datasets side by side, and writes what each cost:
+episodes, attempts, simulated and wall-clock seconds, minutes per 100 episodes and bytes on disk
+(`<root>/study_generation.json`). Every dataset is resumable, so rerunning with a larger `--num-episodes`
+extends them all, and the report then covers the episodes this run added.
+"""
+
+import argparse
+import json
+import logging
+import multiprocessing
+import os
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, GenerateConfig, generate
+from wrench_act.sim.tasks import TRAINING_TASKS
+
+REPORT_FILE = "study_generation.json"
+
+
+def dataset_name(task: str, style: str) -> str:
+    """Directory and repo-id suffix of one study dataset, e.g. `peg_insertion_bilateral`."""
+    return f"{task}_{style}"
+
+
+def _attempts(root: Path) -> list[dict]:
+    progress = root / "meta" / PROGRESS_FILE
+    return json.loads(progress.read_text())["attempts"] if progress.exists() else []
+
+
+def _bytes_on_disk(root: Path) -> int:
+    return sum(f.stat().st_size for f in root.rglob("*") if f.is_file())
+
+
+def generate_one(cfg: GenerateConfig) -> dict:
+    """Generate (or extend) one dataset and measure what this call added."""
+    logging.basicConfig(level=logging.WARNING)
+    before = _attempts(cfg.root)
+    t0 = time.perf_counter()
+    generate(cfg)
+    wall_s = time.perf_counter() - t0
+    added = _attempts(cfg.root)[len(before) :]
+    episodes_added = sum(a["success"] or cfg.keep_failures for a in added)
+    sim_s = sum(a["frames"] for a in added) / cfg.fps
+    return {
+        "task": cfg.task,
+        "style": cfg.style,
+        "repo_id": cfg.repo_id,
+        "root": str(cfg.root),
+        "episodes_total": sum(a["success"] or cfg.keep_failures for a in _attempts(cfg.root)),
+        "episodes_added": episodes_added,
+        "attempts_added": len(added),
+        "operator_success_rate": episodes_added / len(added) if added else None,
+        "sim_s": sim_s,
+        "wall_s": wall_s,
+        "real_time_x": sim_s / wall_s if wall_s > 0 else None,
+        "wall_min_per_100_episodes": 100 * wall_s / 60 / episodes_added if episodes_added else None,
+        "bytes_on_disk": _bytes_on_disk(cfg.root),
+    }
+
+
+def study_configs(args: argparse.Namespace) -> list[GenerateConfig]:
+    """One config per task and style, longest tasks first so that parallel workers finish together."""
+    longest_first = ("fuse_clipping", "fan_insertion", "pen_writing", "connector_insertion", "peg_insertion")
+    tasks = sorted(args.tasks, key=lambda t: longest_first.index(t) if t in longest_first else -1)
+    return [
+        GenerateConfig(
+            repo_id=f"{args.repo_prefix}{dataset_name(task, style)}",
+            root=args.root / dataset_name(task, style),
+            task=task,
+            style=style,
+            num_episodes=args.num_episodes,
+            seed=args.seed,
+            camera_height=args.camera_height,
+            camera_width=args.camera_width,
+            vcodec=args.vcodec,
+            push_to_hub=args.push_to_hub,
+            private=args.private,
+            progress=False,
+        )
+        for task in tasks
+        for style in args.styles
+    ]
+
+
+def generate_study(args: argparse.Namespace) -> dict:
+    """Generate every dataset, `args.jobs` at a time; returns and writes the report."""
+    args.root.mkdir(parents=True, exist_ok=True)
+    configs = study_configs(args)
+    t0 = time.perf_counter()
+    records = []
+    # Spawned workers: each builds its own MuJoCo model and renderer context.
+    with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(generate_one, cfg): cfg for cfg in configs}
+        for future in as_completed(futures):
+            record = future.result()
+            records.append(record)
+            print(
+                f"[study] {record['task']} {record['style']}: {record['episodes_total']} episodes, "
+                f"+{record['episodes_added']} in {record['wall_s'] / 60:.1f} min",
+                flush=True,
+            )
+    wall_s = time.perf_counter() - t0
+    added = sum(r["episodes_added"] for r in records)
+    report = {
+        "machine": f"{platform.machine()} with {os.cpu_count()} CPUs",
+        "jobs": args.jobs,
+        "camera": [args.camera_height, args.camera_width],
+        "vcodec": args.vcodec,
+        "num_episodes_per_dataset": args.num_episodes,
+        "wall_s": wall_s,
+        "episodes_added": added,
+        "machine_min_per_100_episodes": 100 * wall_s / 60 / added if added else None,
+        "datasets": sorted(records, key=lambda r: (r["task"], r["style"])),
+    }
+    (args.root / REPORT_FILE).write_text(json.dumps(report, indent=1))
+    return report
+
+
+def format_report(report: dict) -> str:
+    """The report as a Markdown table."""
+    lines = [
+        f"{report['episodes_added']} episodes in {report['wall_s'] / 60:.1f} min on {report['machine']} "
+        f"({report['jobs']} datasets at a time): "
+        + (
+            f"{report['machine_min_per_100_episodes']:.1f} machine-minutes per 100 episodes"
+            if report["machine_min_per_100_episodes"]
+            else "nothing to add"
+        ),
+        "",
+        "| task | style | episodes | operator success | sim s / episode | min / 100 episodes | real time x | MB |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in report["datasets"]:
+        added = r["episodes_added"]
+        measured = (
+            [
+                f"{added}/{r['attempts_added']}",
+                f"{r['sim_s'] / added:.1f}",
+                f"{r['wall_min_per_100_episodes']:.1f}",
+                f"{r['real_time_x']:.2f}",
+            ]
+            if added
+            else ["-"] * 4
+        )
+        cells = [r["task"], r["style"], str(r["episodes_total"]), *measured, f"{r['bytes_on_disk'] / 1e6:.0f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="wrench-act-generate-study", description=__doc__.splitlines()[0])
+    p.add_argument("--root", type=Path, default=Path("data/study"), help="one sub-directory per dataset")
+    p.add_argument("--repo-prefix", default="local/wrench_act_", help="repo id = prefix + <task>_<style>")
+    p.add_argument("--num-episodes", type=int, default=200, help="per task and style (the paper: 200-300)")
+    p.add_argument("--tasks", nargs="+", default=list(TRAINING_TASKS), choices=list(TRAINING_TASKS))
+    p.add_argument("--styles", nargs="+", default=list(STYLES), choices=list(STYLES))
+    p.add_argument("--seed", type=int, default=GenerateConfig.seed)
+    p.add_argument("--jobs", type=int, default=2, help="datasets generated side by side (about one per core)")
+    p.add_argument("--camera-height", type=int, default=GenerateConfig.camera_height)
+    p.add_argument("--camera-width", type=int, default=GenerateConfig.camera_width)
+    p.add_argument("--vcodec", default=GenerateConfig.vcodec)
+    p.add_argument("--push-to-hub", action="store_true", help="push each dataset once it is complete")
+    p.add_argument("--private", action="store_true")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    report = generate_study(parse_args(argv))
+    print(format_report(report))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,57 @@
+"""`wrench-act-generate-study` makes every task's dataset in both styles in one command, resumably, and says what
+each cost."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.cli import run_cli
+from wrench_act.features import POSE_ACTION_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.scripts.generate_study import REPORT_FILE, format_report
+
+pytestmark = pytest.mark.slow
+
+
+def _study(root: Path, episodes: int) -> dict:
+    proc = run_cli(
+        "wrench-act-generate-study",
+        f"--root={root}",
+        "--repo-prefix=local/study_",
+        f"--num-episodes={episodes}",
+        "--tasks=peg_insertion",
+        "--camera-height=16",
+        "--camera-width=16",
+        "--jobs=2",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout
+    return json.loads((root / REPORT_FILE).read_text())
+
+
+def test_study_generates_both_styles_per_task_and_extends_them_on_rerun(tmp_path: Path) -> None:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root = tmp_path / "study"
+    first = _study(root, episodes=1)
+    by_style = {r["style"]: r for r in first["datasets"]}
+    assert set(by_style) == {"bilateral", "vr"}
+    for style, names in (("bilateral", WRENCH_ACTION_NAMES), ("vr", POSE_ACTION_NAMES)):
+        record = by_style[style]
+        assert record["repo_id"] == f"local/study_peg_insertion_{style}"
+        dataset = LeRobotDataset(record["repo_id"], root=root / f"peg_insertion_{style}")
+        assert dataset.num_episodes == 1 and dataset.meta.features["action"]["names"] == list(names)
+        assert record["episodes_added"] == 1 and record["sim_s"] > 1.0 and record["wall_s"] > 0.0
+    # Rerun with more episodes: each dataset continues where it stopped, and the report covers what was added.
+    second = _study(root, episodes=2)
+    for record in second["datasets"]:
+        assert record["episodes_total"] == 2 and record["episodes_added"] == 1
+        assert LeRobotDataset(record["repo_id"], root=Path(record["root"])).num_episodes == 2
+    assert second["episodes_added"] == 2 and second["machine_min_per_100_episodes"] > 0
+    assert "peg_insertion | vr | 2 |" in format_report(second)
+
+
+def test_study_refuses_the_evaluation_only_task(tmp_path: Path) -> None:
+    proc = run_cli("wrench-act-generate-study", f"--root={tmp_path}", "--tasks=pen_writing_raised")
+    assert proc.returncode == 2 and "invalid choice: 'pen_writing_raised'" in proc.stdout
+    assert not (tmp_path / REPORT_FILE).exists()
