@@ -54,7 +54,7 @@ def test_env_episode_log_records_success_and_99th_percentile_contact_force(tmp_p
     log = tmp_path / "episodes.jsonl"
     cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W, episode_length=200, episode_log=str(log))
     vec = cfg.create_envs(1)["wrench_act_sim"][0]
-    vec.reset(seed=[1])
+    vec.reset(seed=[4])  # the peg comes down flat on the block's top, 16 mm clear of the hole's edge
     press_down = np.array([[0.0, 0.0, -15.0, 0.0, 0.0, 0.0, 1.0]])
     done = False
     while not done:
@@ -62,7 +62,7 @@ def test_env_episode_log_records_success_and_99th_percentile_contact_force(tmp_p
         done = bool(terminated[0] or truncated[0])
     vec.close()
     (record,) = [json.loads(line) for line in log.read_text().splitlines()]
-    assert record["seed"] == 1 and record["steps"] == 200 and record["success"] is False
+    assert record["seed"] == 4 and record["steps"] == 200 and record["success"] is False
     # Pressing the peg onto the block with 15 N for 4 s: the sustained near-peak force is the commanded 15 N,
     # while the single-sample impact spike on touching the block (0.1 m/s) is what p99 is meant to ignore.
     assert record["p99_force_n"] == pytest.approx(15.0, rel=0.15)
