@@ -26,7 +26,7 @@ def _study(root: Path, episodes: int) -> dict:
     )
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert "Traceback" not in proc.stdout
-    return json.loads((root / REPORT_FILE).read_text())
+    return json.loads((root / REPORT_FILE).read_text())["runs"][-1]
 
 
 def test_study_generates_both_styles_per_task_and_extends_them_on_rerun(tmp_path: Path) -> None:
@@ -42,12 +42,14 @@ def test_study_generates_both_styles_per_task_and_extends_them_on_rerun(tmp_path
         dataset = LeRobotDataset(record["repo_id"], root=root / f"peg_insertion_{style}")
         assert dataset.num_episodes == 1 and dataset.meta.features["action"]["names"] == list(names)
         assert record["episodes_added"] == 1 and record["sim_s"] > 1.0 and record["wall_s"] > 0.0
+        assert record["frames_total"] == dataset.num_frames
     # Rerun with more episodes: each dataset continues where it stopped, and the report covers what was added.
     second = _study(root, episodes=2)
     for record in second["datasets"]:
         assert record["episodes_total"] == 2 and record["episodes_added"] == 1
         assert LeRobotDataset(record["repo_id"], root=Path(record["root"])).num_episodes == 2
     assert second["episodes_added"] == 2 and second["machine_min_per_100_episodes"] > 0
+    assert len(json.loads((root / REPORT_FILE).read_text())["runs"]) == 2  # the first run's timings are kept
     assert "peg_insertion | vr | 2 |" in format_report(second)
 
 

@@ -3,8 +3,9 @@
 For each of the paper's five tasks it generates a bilateral dataset (wrench actions) and a VR-style dataset (pose
 actions) of the same size with `wrench-act-generate`, several datasets side by side, and writes what each cost:
 episodes, attempts, simulated and wall-clock seconds, minutes per 100 episodes and bytes on disk
-(`<root>/study_generation.json`). Every dataset is resumable, so rerunning with a larger `--num-episodes`
-extends them all, and the report then covers the episodes this run added.
+(`<root>/study_generation.json`, one entry per run). Each finished dataset is opened with stock `LeRobotDataset`
+and its last frame decoded. Every dataset is resumable, so rerunning with a larger `--num-episodes` extends them
+all, and that run's entry covers the episodes it added.
 """
 
 import argparse
@@ -37,6 +38,17 @@ def _bytes_on_disk(root: Path) -> int:
     return sum(f.stat().st_size for f in root.rglob("*") if f.is_file())
 
 
+def _verified(cfg: GenerateConfig):
+    """The finished dataset opened by stock `LeRobotDataset`, with its last frame decoded from every video."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    dataset = LeRobotDataset(cfg.repo_id, root=cfg.root)
+    if dataset.num_episodes < cfg.num_episodes:
+        raise RuntimeError(f"{cfg.root} holds {dataset.num_episodes} episodes, {cfg.num_episodes} were asked for")
+    dataset[dataset.num_frames - 1]
+    return dataset
+
+
 def generate_one(cfg: GenerateConfig) -> dict:
     """Generate (or extend) one dataset and measure what this call added."""
     logging.basicConfig(level=logging.WARNING)
@@ -47,12 +59,14 @@ def generate_one(cfg: GenerateConfig) -> dict:
     added = _attempts(cfg.root)[len(before) :]
     episodes_added = sum(a["success"] or cfg.keep_failures for a in added)
     sim_s = sum(a["frames"] for a in added) / cfg.fps
+    dataset = _verified(cfg)
     return {
         "task": cfg.task,
         "style": cfg.style,
         "repo_id": cfg.repo_id,
         "root": str(cfg.root),
-        "episodes_total": sum(a["success"] or cfg.keep_failures for a in _attempts(cfg.root)),
+        "episodes_total": dataset.num_episodes,
+        "frames_total": dataset.num_frames,
         "episodes_added": episodes_added,
         "attempts_added": len(added),
         "operator_success_rate": episodes_added / len(added) if added else None,
@@ -118,7 +132,10 @@ def generate_study(args: argparse.Namespace) -> dict:
         "machine_min_per_100_episodes": 100 * wall_s / 60 / added if added else None,
         "datasets": sorted(records, key=lambda r: (r["task"], r["style"])),
     }
-    (args.root / REPORT_FILE).write_text(json.dumps(report, indent=1))
+    # One entry per run: a rerun that only extends (or finds nothing to add) keeps the earlier runs' timings.
+    report_path = args.root / REPORT_FILE
+    runs = json.loads(report_path.read_text())["runs"] if report_path.exists() else []
+    report_path.write_text(json.dumps({"runs": [*runs, report]}, indent=1))
     return report
 
 
