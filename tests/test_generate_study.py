@@ -23,13 +23,14 @@ def _study(root: Path, episodes: int) -> dict:
         "--camera-height=16",
         "--camera-width=16",
         "--jobs=2",
+        "--convert",
     )
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert "Traceback" not in proc.stdout
     return json.loads((root / REPORT_FILE).read_text())["runs"][-1]
 
 
-def test_study_generates_both_styles_per_task_and_extends_them_on_rerun(tmp_path: Path) -> None:
+def test_study_makes_four_datasets_per_task_and_extends_them_on_rerun(tmp_path: Path) -> None:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root = tmp_path / "study"
@@ -43,11 +44,18 @@ def test_study_generates_both_styles_per_task_and_extends_them_on_rerun(tmp_path
         assert dataset.num_episodes == 1 and dataset.meta.features["action"]["names"] == list(names)
         assert record["episodes_added"] == 1 and record["sim_s"] > 1.0 and record["wall_s"] > 0.0
         assert record["frames_total"] == dataset.num_frames
+    # --convert: each style's data also in the other action space, same episodes (the paper's four conditions).
+    converted = {c["repo_id"]: c for c in first["conversions"]}
+    for name, names in (("bilateral_pose", POSE_ACTION_NAMES), ("vr_wrench", WRENCH_ACTION_NAMES)):
+        dataset = LeRobotDataset(f"local/study_peg_insertion_{name}", root=root / f"peg_insertion_{name}")
+        assert dataset.meta.features["action"]["names"] == list(names) and dataset.num_episodes == 1
+        assert converted[f"local/study_peg_insertion_{name}"]["converted"]
     # Rerun with more episodes: each dataset continues where it stopped, and the report covers what was added.
     second = _study(root, episodes=2)
     for record in second["datasets"]:
         assert record["episodes_total"] == 2 and record["episodes_added"] == 1
         assert LeRobotDataset(record["repo_id"], root=Path(record["root"])).num_episodes == 2
+    assert all(c["converted"] and c["episodes_total"] == 2 for c in second["conversions"])  # re-converted
     assert second["episodes_added"] == 2 and second["machine_min_per_100_episodes"] > 0
     assert len(json.loads((root / REPORT_FILE).read_text())["runs"]) == 2  # the first run's timings are kept
     assert "peg_insertion | vr | 2 |" in format_report(second)

@@ -6,6 +6,10 @@ episodes, attempts, simulated and wall-clock seconds, minutes per 100 episodes a
 (`<root>/study_generation.json`, one entry per run). Each finished dataset is opened with stock `LeRobotDataset`
 and its last frame decoded. Every dataset is resumable, so rerunning with a larger `--num-episodes` extends them
 all, and that run's entry covers the episodes it added.
+
+With `--convert` every dataset is also converted to the other action space through the impedance model
+(`wrench-act-convert`), which gives the paper's four datasets per task: `<task>_bilateral` (wrench),
+`<task>_bilateral_pose`, `<task>_vr` (pose) and `<task>_vr_wrench`.
 """
 
 import argparse
@@ -14,10 +18,14 @@ import logging
 import multiprocessing
 import os
 import platform
+import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from wrench_act.control.impedance import ImpedanceGains
+from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.scripts.convert import convert_dataset
 from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, GenerateConfig, generate
 from wrench_act.sim.tasks import TRAINING_TASKS
 
@@ -78,6 +86,38 @@ def generate_one(cfg: GenerateConfig) -> dict:
     }
 
 
+def converted_name(task: str, style: str) -> str:
+    """The study dataset of `style` converted to the other action space, e.g. `peg_insertion_vr_wrench`."""
+    return f"{task}_{style}_{'pose' if style == 'bilateral' else 'wrench'}"
+
+
+def convert_one(record: dict, study_root: Path, repo_prefix: str) -> dict:
+    """Convert one generated dataset to the other action space with the default impedance and law gains,
+    unless a conversion of all its episodes exists."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    name = converted_name(record["task"], record["style"])
+    dst_repo_id, dst_root = f"{repo_prefix}{name}", study_root / name
+    t0 = time.perf_counter()
+    if dst_root.exists() and LeRobotDataset(dst_repo_id, root=dst_root).num_episodes == record["episodes_total"]:
+        converted = False
+    else:
+        if dst_root.exists():  # converted before the source was extended
+            shutil.rmtree(dst_root)
+        convert_dataset(
+            record["repo_id"], Path(record["root"]), dst_repo_id, dst_root, ImpedanceGains(), WrenchLawGains()
+        )
+        converted = True
+    return {
+        "source_repo_id": record["repo_id"],
+        "repo_id": dst_repo_id,
+        "root": str(dst_root),
+        "episodes_total": LeRobotDataset(dst_repo_id, root=dst_root).num_episodes,
+        "converted": converted,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
 def study_configs(args: argparse.Namespace) -> list[GenerateConfig]:
     """One config per task and style, longest tasks first so that parallel workers finish together."""
     longest_first = ("fuse_clipping", "fan_insertion", "pen_writing", "connector_insertion", "peg_insertion")
@@ -119,6 +159,10 @@ def generate_study(args: argparse.Namespace) -> dict:
                 f"+{record['episodes_added']} in {record['wall_s'] / 60:.1f} min",
                 flush=True,
             )
+        conversions = []
+        if args.convert:
+            jobs = [pool.submit(convert_one, r, args.root, args.repo_prefix) for r in records]
+            conversions = [job.result() for job in jobs]
     wall_s = time.perf_counter() - t0
     added = sum(r["episodes_added"] for r in records)
     report = {
@@ -131,6 +175,7 @@ def generate_study(args: argparse.Namespace) -> dict:
         "episodes_added": added,
         "machine_min_per_100_episodes": 100 * wall_s / 60 / added if added else None,
         "datasets": sorted(records, key=lambda r: (r["task"], r["style"])),
+        "conversions": sorted(conversions, key=lambda r: r["repo_id"]),
     }
     # One entry per run: a rerun that only extends (or finds nothing to add) keeps the earlier runs' timings.
     report_path = args.root / REPORT_FILE
@@ -167,6 +212,9 @@ def format_report(report: dict) -> str:
         )
         cells = [r["task"], r["style"], str(r["episodes_total"]), *measured, f"{r['bytes_on_disk'] / 1e6:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
+    for c in report["conversions"]:
+        done = f"converted in {c['wall_s']:.0f} s" if c["converted"] else "up to date"
+        lines.append(f"- {c['source_repo_id']} -> {c['repo_id']}: {c['episodes_total']} episodes, {done}")
     return "\n".join(lines)
 
 
@@ -182,6 +230,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--camera-height", type=int, default=GenerateConfig.camera_height)
     p.add_argument("--camera-width", type=int, default=GenerateConfig.camera_width)
     p.add_argument("--vcodec", default=GenerateConfig.vcodec)
+    p.add_argument("--convert", action="store_true", help="also convert every dataset to the other action space")
     p.add_argument("--push-to-hub", action="store_true", help="push each dataset once it is complete")
     p.add_argument("--private", action="store_true")
     return p.parse_args(argv)
