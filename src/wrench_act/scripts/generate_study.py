@@ -27,7 +27,7 @@ from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.scripts.convert import convert_dataset
 from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, GenerateConfig, generate
-from wrench_act.sim.tasks import TRAINING_TASKS
+from wrench_act.sim.tasks import TASKS, TRAINING_TASKS
 
 REPORT_FILE = "study_generation.json"
 
@@ -53,7 +53,7 @@ def _verified(cfg: GenerateConfig):
     dataset = LeRobotDataset(cfg.repo_id, root=cfg.root)
     if dataset.num_episodes < cfg.num_episodes:
         raise RuntimeError(f"{cfg.root} holds {dataset.num_episodes} episodes, {cfg.num_episodes} were asked for")
-    dataset[dataset.num_frames - 1]
+    _ = dataset[dataset.num_frames - 1]
     return dataset
 
 
@@ -119,9 +119,8 @@ def convert_one(record: dict, study_root: Path, repo_prefix: str) -> dict:
 
 
 def study_configs(args: argparse.Namespace) -> list[GenerateConfig]:
-    """One config per task and style, longest tasks first so that parallel workers finish together."""
-    longest_first = ("fuse_clipping", "fan_insertion", "pen_writing", "connector_insertion", "peg_insertion")
-    tasks = sorted(args.tasks, key=lambda t: longest_first.index(t) if t in longest_first else -1)
+    """One config per task and style, longest time limits first so that parallel workers finish together."""
+    tasks = sorted(args.tasks, key=lambda t: -TASKS[t].time_limit_s)
     return [
         GenerateConfig(
             repo_id=f"{args.repo_prefix}{dataset_name(task, style)}",
