@@ -33,11 +33,13 @@ class SolverHealth:
         self.max_wall_force_n = 0.0
         self.warnings = 0
         self.finite = True
+        self._ids: tuple[int, set[int]] | None = None  # peg geom, wall geoms: resolved on the first step
 
     def __call__(self, twin: Ur5eTwin) -> None:
         m, d = twin.model, twin.data
-        peg = m.geom("peg").id
-        walls = {m.geom(name).id for name, _ in HOLE_WALLS}
+        if self._ids is None:
+            self._ids = m.geom("peg").id, {m.geom(name).id for name, _ in HOLE_WALLS}
+        peg, walls = self._ids
         wrench = np.zeros(6)
         for i, c in enumerate(d.contact[: d.ncon]):
             if {c.geom1, c.geom2} & walls and peg in (c.geom1, c.geom2):
@@ -60,6 +62,7 @@ def main() -> None:
     )
     for clearance_mm in args.clearances_mm:
         params = PegInsertionParams(clearance_m=clearance_mm / 1000)
+        # The twin builds its task from the registry by name; this process's registry gets the resized hole.
         tasks.TASKS["peg_insertion"] = functools.partial(PegInsertion, params)
         for style in STYLES:
             t0 = time.perf_counter()
