@@ -50,10 +50,25 @@ if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$HASH" ] && [ -x "$VENV/bin/python"
   exit 0
 fi
 
+# The venv holds torch's CUDA build from PyPI (~6.1 GiB installed); pip unpacks each wheel beside it first.
+REQUIRED_FREE_GIB="${WRENCH_ACT_SETUP_FREE_GIB:-9}"
+VENV_PARENT="$(dirname "$VENV")"
+mkdir -p "$VENV_PARENT"
+if [ -f "$VENV/pyvenv.cfg" ]; then
+  rm -rf "$VENV"  # a venv without a matching stamp is stale or half-built; its space counts below
+fi
+FREE_GIB="$(df -Pk "$VENV_PARENT" | awk 'NR==2 {printf "%d", $4 / 1048576}')"
+if [ "$FREE_GIB" -lt "$REQUIRED_FREE_GIB" ]; then
+  echo "[setup] only ${FREE_GIB} GiB free under $VENV_PARENT; the venv needs ${REQUIRED_FREE_GIB} GiB." >&2
+  echo "[setup] free some disk (old clones' .venv folders, /tmp/pytest-of-*) or set WRENCH_ACT_VENV elsewhere." >&2
+  exit 1
+fi
+
 PYTHON="$(find_python)" || { echo "[setup] no Python >= 3.12 found (try PYENV_VERSION=3.12.1)" >&2; exit 1; }
-echo "[setup] creating $VENV with $PYTHON (LeRobot and torch: ~6 GB, a few minutes)"
+echo "[setup] creating $VENV with $PYTHON (LeRobot and torch: ~6 GB, a few minutes; ${FREE_GIB} GiB free)"
 "$PYTHON" -m venv "$VENV"
-"$VENV/bin/python" -m pip install -q --upgrade pip
-"$VENV/bin/python" -m pip install -q -e "$ROOT[test]"
+# No pip cache: on a fresh machine it would store every wheel a second time (~3 GB) for no later use.
+"$VENV/bin/python" -m pip install -q --no-cache-dir --upgrade pip
+"$VENV/bin/python" -m pip install -q --no-cache-dir -e "$ROOT[test]"
 echo "$HASH" >"$STAMP"
 echo "[setup] done: $VENV"
