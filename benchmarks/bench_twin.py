@@ -82,7 +82,8 @@ def record_rate(height: int, width: int, episodes: int = 2, episode_s: int = 5) 
 
 def main() -> None:
     print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}"
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"python {platform.python_version()}"
     )
     no_render = real_time_factor(cameras=False, height=240, width=320)
     print(f"real-time factor, no rendering:              {no_render:6.1f}x  (target >= 20x)")

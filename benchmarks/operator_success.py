@@ -29,7 +29,8 @@ def main() -> None:
             lo, hi = wilson_interval(n_ok, len(results))
             print(
                 f"{task:22s} {style:10s} {n_ok:3d}/{len(results):<5d} {100 * lo:5.0f}-{100 * hi:3.0f} % "
-                f"{np.median([r.sim_time_s for r in results]):8.2f}s {np.median([r.p99_force_n for r in results]):11.1f} N"
+                f"{np.median([r.sim_time_s for r in results]):8.2f}s "
+                f"{np.median([r.p99_force_n for r in results]):11.1f} N"
                 f"   ({time.perf_counter() - t0:.0f} s wall)"
             )
 

@@ -92,7 +92,7 @@ def test_press_on_table_reads_commanded_force(follower, press_n: float) -> None:
 
     # Descend under the press force until contact, then let the contact settle for 1.5 s.
     wrench = (0.0, 0.0, -press_n, 0.0, 0.0, 0.0)
-    for step in range(200):  # 4 s: the tip is 0.11 m above the table and moves at most 0.1 m/s
+    for _ in range(200):  # 4 s: the tip is 0.11 m above the table and moves at most 0.1 m/s
         robot.send_action(action(wrench))
         obs = robot.get_observation()
         if obs["ft.fz"] < -0.5 * press_n:

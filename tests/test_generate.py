@@ -33,7 +33,16 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> Path:
     )
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert "Traceback" not in proc.stdout
+    (root.parent / "console.txt").write_text(proc.stdout)
     return root
+
+
+def test_generator_console_is_one_progress_bar_without_ffmpeg_chatter(generated: Path) -> None:
+    """LeRobot hands logging back to FFmpeg at INFO after each video: x264 settings, muxer passes, `Map:` bars."""
+    console = (generated.parent / "console.txt").read_text()
+    assert "demos" in console  # the generator's own progress bar
+    for chatter in ("libx264", "[mp4 @", "h264_mp4toannexb", "Map:"):
+        assert chatter not in console, chatter
 
 
 def test_generated_dataset_has_exactly_the_schema_lerobot_record_writes(generated: Path, tmp_path: Path) -> None:

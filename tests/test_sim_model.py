@@ -32,7 +32,7 @@ GRAVITY = 9.81
 def dh_forward_kinematics(q: np.ndarray) -> np.ndarray:
     """T01 T12 ... T56 (4 x 4) with T_i = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)."""
     t = np.eye(4)
-    for qi, d, a, alpha in zip(q, DH_D, DH_A, DH_ALPHA):
+    for qi, d, a, alpha in zip(q, DH_D, DH_A, DH_ALPHA, strict=True):
         ct, st, ca, sa = np.cos(qi), np.sin(qi), np.cos(alpha), np.sin(alpha)
         t = t @ np.array(
             [

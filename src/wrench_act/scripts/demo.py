@@ -163,7 +163,8 @@ def summarize(
     lines = [
         f"# wrench-act demo: {args.task}",
         "",
-        f"- success rate: {successes}/{n} = {100 * successes / n:.0f} % (95 % Wilson CI {100 * lo:.0f}-{100 * hi:.0f} %)",
+        f"- success rate: {successes}/{n} = {100 * successes / n:.0f} % "
+        f"(95 % Wilson CI {100 * lo:.0f}-{100 * hi:.0f} %)",
         f"- median 99th-percentile TCP contact force: {p99:.1f} N",
         f"- demonstrations: {args.episodes} scripted bilateral episodes, {dataset_root}",
         f"- policy: wrench_act, {args.train_steps} steps, batch {args.batch_size}, checkpoint {checkpoint}",

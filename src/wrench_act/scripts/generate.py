@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from wrench_act.ffmpeg_log import quiet_ffmpeg_info
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
@@ -135,7 +136,12 @@ def _run_episode(
 
 def generate(cfg: GenerateConfig) -> Path:
     """Generate until the dataset holds `cfg.num_episodes` episodes; returns the dataset root."""
+    from datasets.utils.logging import disable_progress_bar
     from tqdm import tqdm
+
+    # One line of progress: no per-episode FFmpeg settings, no Hugging Face `datasets` bar per saved episode.
+    quiet_ffmpeg_info()
+    disable_progress_bar()
 
     twin_id = f"generate-{time.monotonic_ns()}"
     # Lockstep has no pauses to read as a scene reset; episodes are reset explicitly.

@@ -37,7 +37,8 @@ class TwinPhysics:
         ratio = self.control_period_s / self.inner_period_s
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError(
-                f"control_period_s ({self.control_period_s}) must be a whole multiple of inner_period_s ({self.inner_period_s})"
+                f"control_period_s ({self.control_period_s}) must be a whole multiple of "
+                f"inner_period_s ({self.inner_period_s})"
             )
         if len(self.servo_kp) != 6 or len(self.servo_kv) != 6:
             raise ValueError("servo_kp and servo_kv need one gain per arm joint (6)")
