@@ -43,6 +43,12 @@ def _device(requested: str) -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
+def _trained_steps(checkpoint: Path) -> int:
+    """The optimisation step a lerobot-train checkpoint was saved at."""
+    state = checkpoint.parent / "training_state" / "training_step.json"
+    return int(json.loads(state.read_text())["step"])
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="wrench-act-demo", description=__doc__.splitlines()[0])
     p.add_argument("--output-dir", type=Path, default=Path("outputs/demo"))
@@ -96,7 +102,13 @@ def main(argv: list[str] | None = None) -> None:
     t = time.perf_counter()
     checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
     if checkpoint.exists():
-        print(f"[2/3] reusing the trained policy at {checkpoint}", flush=True)
+        trained_steps = _trained_steps(checkpoint)
+        if trained_steps != args.train_steps:
+            raise SystemExit(
+                f"{train_dir} holds a policy trained for {trained_steps} steps, not the {args.train_steps} asked for; "
+                "pass another --output-dir (the dataset can be copied there and is resumed) or delete that folder"
+            )
+        print(f"[2/3] reusing the policy trained for {trained_steps} steps at {checkpoint}", flush=True)
     else:
         print(f"[2/3] training wrench_act for {args.train_steps} steps on {device} (lerobot-train) ...", flush=True)
         _run(
