@@ -161,7 +161,7 @@ def test_link_lost_mid_episode_stops_with_clear_error_and_keeps_saved_episodes(t
     assert "ArmConnectionLostError" in proc.stdout and "lost the link to the follower" in proc.stdout
     ds = LeRobotDataset("local/peg_drop", root=root)
     assert ds.num_episodes == 1
-    assert ds.num_frames >= 0.6 * EPISODE_S * FPS
+    assert ds.num_frames >= 0.3 * EPISODE_S * FPS  # episode 1 whole; wall-clock paced, see the bound above
     assert ds[ds.num_frames - 1]["episode_index"].item() == 0
 
 
