@@ -16,11 +16,12 @@ from wrench_act.sim.tasks import TRAINING_TASKS
 
 def episode_p99_force_n(root: Path) -> np.ndarray:
     """Per-episode 99th percentile of the commanded force magnitude (N) of a wrench-action dataset."""
-    import pandas as pd
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    frames = pd.concat(pd.read_parquet(f, columns=["action", "episode_index"]) for f in root.glob("data/**/*.parquet"))
-    force = np.linalg.norm(np.stack(frames["action"].to_numpy())[:, :3], axis=1)
-    return frames.assign(force=force).groupby("episode_index")["force"].quantile(0.99).to_numpy()
+    table = LeRobotDataset(f"local/{root.name}", root=root).hf_dataset.with_format("numpy")
+    force_n = np.linalg.norm(np.stack(table["action"])[:, :3], axis=1)
+    episodes = np.asarray(table["episode_index"])
+    return np.array([np.percentile(force_n[episodes == e], 99) for e in np.unique(episodes)])
 
 
 def main() -> None:

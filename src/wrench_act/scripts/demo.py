@@ -45,8 +45,10 @@ def _device(requested: str) -> str:
 
 def _trained_steps(checkpoint: Path) -> int:
     """The optimisation step a lerobot-train checkpoint was saved at."""
-    state = checkpoint.parent / "training_state" / "training_step.json"
-    return int(json.loads(state.read_text())["step"])
+    from lerobot.common.train_utils import load_training_step
+    from lerobot.utils.constants import TRAINING_STATE_DIR
+
+    return load_training_step(checkpoint.parent / TRAINING_STATE_DIR)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
