@@ -1,8 +1,12 @@
-"""Run the real, installed LeRobot CLIs in a subprocess, offline and headless."""
+"""Run the real, installed LeRobot CLIs in a subprocess, offline and headless; serve helper processes."""
 
 import os
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 BIN = Path(sys.executable).parent
@@ -20,3 +24,41 @@ def run_cli(name: str, *args: str, timeout_s: float = 600.0, cwd: Path | None = 
         env=env,
         cwd=cwd,
     )
+
+
+@contextmanager
+def serve(args: Sequence[str | Path], stop_timeout_s: float = 10.0, **popen_kwargs) -> Iterator[subprocess.Popen]:
+    """Start a server `args` in its own session (process group); yield its `Popen`; then stop the whole group.
+
+    Console scripts such as `rerun` are wrappers that start the real server as a child: stopping only the wrapper
+    would leave that child running, so the group is stopped with `stop_process_group`, whatever the body raised.
+    """
+    proc = subprocess.Popen([str(a) for a in args], start_new_session=True, **popen_kwargs)
+    try:
+        yield proc
+    finally:
+        stop_process_group(proc, stop_timeout_s)
+
+
+def stop_process_group(proc: subprocess.Popen, timeout_s: float = 10.0) -> None:
+    """SIGTERM the process group led by `proc` (started with `start_new_session=True`), SIGKILL it after `timeout_s`.
+
+    Waits for `proc` and for every other member of its group (a wrapper's child may still be flushing a file).
+    """
+    pgid = proc.pid  # a session leader's process group id is its pid
+    _signal_group(pgid, signal.SIGTERM)
+    deadline = time.monotonic() + timeout_s
+    while (proc.poll() is None or _signal_group(pgid, 0)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if _signal_group(pgid, signal.SIGKILL):
+        print(f"stop_process_group: killed group {pgid} ({proc.args!r}) after {timeout_s} s", file=sys.stderr)
+    proc.wait(timeout=timeout_s)
+
+
+def _signal_group(pgid: int, sig: int) -> bool:
+    """Send `sig` to the group `pgid`; False when the group has no members left (0 only tests for them)."""
+    try:
+        os.killpg(pgid, sig)
+    except ProcessLookupError:
+        return False
+    return True

@@ -1,4 +1,7 @@
-"""Force mode on the follower twin, through the public robot API, judged by physics rather than by the twin.
+"""Force mode on the follower, through the public robot API, judged by physics rather than by the backend.
+
+Every test runs on both backends: the twin in lockstep, and the real ur_rtde driver against `wrench-act-fake-ur`
+(the unmodified ur_rtde wheel, a real 500 Hz driver thread, wall-clock time, each action held for 20 ms).
 
 Conventions (see `wrench_act.arm.interface`): base frame at the TCP; the action is the wrench the tool applies to
 the environment, so pressing down on the table is fz < 0 and the F/T reading then shows fz < 0 too. Each
@@ -9,10 +12,14 @@ the TCP, the table top at z = 0, the 0.08 m wide hole block randomised within +-
 is free table.
 """
 
+import time
+
 import numpy as np
 import pytest
 
+from tests.fake_ur import dashboard, fake_ur
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.spatial import matrix_to_rotvec, rotvec_to_matrix
 
@@ -60,14 +67,47 @@ def hold(robot, wrench, seconds: float) -> list[dict]:
     return observations
 
 
-@pytest.fixture
-def follower(make_follower):
-    """A connected follower without cameras. The wall-clock scene reset of the twin is pushed out of reach: these
-    tests are about physics, and a slow test machine must not teleport the arm home mid-test."""
+FAKE_HOST = "127.0.0.21"
+# These tests are about physics: host-side dead-man limits loose enough that the scheduling stalls of a loaded
+# 2-core VM (30-90 ms) never stop the arm mid-test. The fault tests pin the limits themselves.
+PHYSICS_DRIVER = UrRtdeSettings(max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0)
+
+
+@pytest.fixture(scope="module")
+def fake_follower(tmp_path_factory: pytest.TempPathFactory):
+    with fake_ur(FAKE_HOST, tmp_path_factory.mktemp("fake_ur") / "fake_ur.log"):
+        yield FAKE_HOST
+
+
+class _Paced:
+    """Holds each action for one 20 ms period of wall-clock time, as lerobot-record's loop does."""
+
+    def __init__(self, send):
+        self._send, self._next_s = send, None
+
+    def __call__(self, act):
+        sent = self._send(act)
+        now = time.monotonic()
+        self._next_s = now + PERIOD_S if self._next_s is None or self._next_s < now - PERIOD_S else self._next_s
+        time.sleep(max(0.0, self._next_s - time.monotonic()))
+        self._next_s += PERIOD_S
+        return sent
+
+
+@pytest.fixture(params=["twin", "ur_rtde"])
+def follower(request, make_follower):
+    """A connected follower without cameras. Twin: the wall-clock scene reset is pushed out of reach, so that a
+    slow test machine does not teleport the arm home mid-test. ur_rtde: the fake's scene is reset to `seed`."""
 
     def _make(seed: int = 0, **fields):
-        fields.setdefault("twin_physics", TwinPhysics(scene_reset_gap_s=3600.0))
-        return make_follower(seed=seed, **fields)
+        if request.param == "twin":
+            fields.setdefault("twin_physics", TwinPhysics(scene_reset_gap_s=3600.0))
+            return make_follower(seed=seed, **fields)
+        host = request.getfixturevalue("fake_follower")
+        assert dashboard(host, f"fake reset {seed}").startswith("fake: scene reset")
+        robot = make_follower(backend="ur_rtde", robot_ip=host, ur_rtde=PHYSICS_DRIVER, **fields)
+        robot.send_action = _Paced(robot.send_action)
+        return robot
 
     return _make
 
@@ -140,7 +180,9 @@ def test_free_space_force_moves_tcp_along_force_no_faster_than_limit(follower, f
     assert np.linalg.norm(displacement) > 0.02, f"the TCP barely moved: {displacement} m"
     assert cosine > 0.95, f"TCP moved {np.round(displacement, 4)} m under force {force_n} N (cosine {cosine:.3f})"
     speeds = np.array([np.linalg.norm(linear_velocity(o)) for o in trace])
-    assert speeds.max() <= 1.05 * limit, (
+    # The joint servos overshoot the limited reference speed by up to 6 % while it ramps up (the twin peaks at
+    # 1.057 x 0.03 m/s at 52 ms, between two lockstep samples); wall-clock sampling can land on that peak.
+    assert speeds.max() <= 1.08 * limit, (
         f"TCP speed reached {speeds.max():.4f} m/s (at t = {(speeds.argmax() + 1) * PERIOD_S:.2f} s) "
         f"with force-mode speed limit {limit} m/s"
     )

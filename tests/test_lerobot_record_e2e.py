@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, run_cli
+from tests.cli import BIN, run_cli, serve
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
 pytestmark = pytest.mark.slow
@@ -49,12 +49,9 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> dict:
     """One lerobot-record run of two episodes, streaming to a headless rerun server that saves an .rrd."""
     tmp = tmp_path_factory.mktemp("record")
     root, rrd, port = tmp / "dataset", tmp / "stream.rrd", _free_port()
-    server = subprocess.Popen(
-        [str(BIN / "rerun"), "--port", str(port), "--save", str(rrd)],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
+    server = [BIN / "rerun", "--port", str(port), "--save", rrd]
+    # `rerun` is a Python wrapper around the real server binary: `serve` stops the whole process group.
+    with serve(server, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL):
         time.sleep(1.5)
         proc = run_cli(
             "lerobot-record",
@@ -68,9 +65,6 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> dict:
             ),
         )
         time.sleep(1.0)
-    finally:
-        server.terminate()
-        server.wait(timeout=10)
     return {"proc": proc, "root": root, "rrd": rrd, "tmp": tmp}
 
 

@@ -6,7 +6,9 @@ import numpy as np
 
 from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
 from wrench_act.control.impedance import ImpedanceGains
+from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
 from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinConfig, TwinPhysics
 
@@ -40,6 +42,9 @@ class FollowerBackendSpec:
     robot_ip: str = ""
     action_space: str = "wrench"
     impedance: ImpedanceGains | None = None
+    ur_rtde: UrRtdeSettings | None = None
+    # Real arm: the Robotiq URCap socket port on the controller; None: no gripper.
+    robotiq_port: int | None = 63352
 
 
 def check_backend(backend: str) -> None:
@@ -51,9 +56,7 @@ def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict
     """The follower arm and its cameras (name -> camera with `read()`)."""
     check_backend(spec.backend)
     if spec.backend == "ur_rtde":
-        raise NotImplementedError(
-            "the ur_rtde follower driver is not built yet; use backend='twin' (the MuJoCo twin) until it lands"
-        )
+        return _make_ur_rtde_follower(spec), {}
     from wrench_act.features import CAMERA_NAMES
     from wrench_act.sim.follower_arm import TwinFollowerArm
 
@@ -74,6 +77,31 @@ def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict
         impedance=spec.impedance,
     )
     return arm, {name: TwinCamera(arm, name) for name in CAMERA_NAMES}
+
+
+def _command_loop(spec: FollowerBackendSpec) -> WrenchCommandLoop | PoseCommandLoop:
+    if spec.action_space == "wrench":
+        return WrenchCommandLoop(spec.safety, spec.wrench_law)
+    if spec.action_space == "pose":
+        return PoseCommandLoop(spec.safety, spec.impedance or ImpedanceGains())
+    raise ValueError(f"unknown action_space {spec.action_space!r}; available: ['wrench', 'pose']")
+
+
+def _make_ur_rtde_follower(spec: FollowerBackendSpec) -> ForceModeArm:
+    from wrench_act.drivers.robotiq import RobotiqConfig, RobotiqGripper
+    from wrench_act.drivers.ur_rtde_arm import UrRtdeFollowerArm
+
+    gripper = None
+    if spec.robotiq_port is not None:
+        gripper = RobotiqGripper(RobotiqConfig(host=spec.robot_ip, port=spec.robotiq_port))
+    return UrRtdeFollowerArm(
+        spec.robot_ip,
+        _command_loop(spec),
+        spec.force_mode,
+        spec.ur_rtde or UrRtdeSettings(),
+        action_space=spec.action_space,
+        gripper=gripper,
+    )
 
 
 def make_leader_backend(backend: str, task: str, twin_id: str, seed: int, follower_ip: str = "") -> ForceModeArm:

@@ -49,21 +49,46 @@ class ForceModeController:
         self.reset()
 
     def reset(self) -> None:
-        """Leave force mode: zero reference twist, forget the filtered reading."""
+        """Leave force mode: zero reference twist, forget the filtered reading; task frame = base, all compliant."""
         self.reference_twist = np.zeros(6)
         self._ft_filtered: np.ndarray | None = None
+        self.task_rotation = np.eye(3)
+        self.compliant = np.ones(6, dtype=bool)
+
+    def set_task(self, task_rotation: np.ndarray, compliant: np.ndarray, speed_limits: np.ndarray) -> None:
+        """force_mode's frame and selection: the admittance runs in the task frame (rotation (3, 3) in the base
+        frame), non-compliant axes hold still, compliant ones move no faster than `speed_limits` (m/s, rad/s)."""
+        rotation = np.asarray(task_rotation, dtype=float)
+        if not np.allclose(rotation, self.task_rotation):
+            # Keep the current motion across a frame change: re-express the reference twist in the new frame.
+            base_twist = self._to_base(self.reference_twist)
+            self.task_rotation = rotation
+            self.reference_twist = self._to_task(base_twist)
+        self.compliant = np.asarray(compliant, dtype=bool)
+        self._speed_limits = np.asarray(speed_limits, dtype=float)
+
+    def _to_task(self, v: np.ndarray) -> np.ndarray:
+        r = self.task_rotation
+        return np.concatenate([r.T @ v[:3], r.T @ v[3:]])
+
+    def _to_base(self, v: np.ndarray) -> np.ndarray:
+        r = self.task_rotation
+        return np.concatenate([r @ v[:3], r @ v[3:]])
 
     def update(self, target_wrench: np.ndarray, measured_wrench: np.ndarray) -> np.ndarray:
-        """One cycle: returns the new reference TCP twist (6,) in m/s and rad/s, base frame."""
+        """One cycle: returns the new reference TCP twist (6,) in m/s and rad/s, base frame. `target_wrench` is in
+        the task frame, `measured_wrench` in the base frame (both at the TCP)."""
         if self._ft_filtered is None:
             self._ft_filtered = measured_wrench.copy()
         else:
             self._ft_filtered += self._alpha * (measured_wrench - self._ft_filtered)
-        error = target_wrench - self._ft_filtered
+        error = target_wrench - self._to_task(self._ft_filtered)
         v = self.reference_twist + self.settings.gain_scaling * self.dt_s * self._inv_mass * error
         v *= 1.0 - self.settings.damping
-        self.reference_twist = np.minimum(np.maximum(v, -self._speed_limits), self._speed_limits)
-        return self.reference_twist
+        v = np.minimum(np.maximum(v, -self._speed_limits), self._speed_limits)
+        v[~self.compliant] = 0.0
+        self.reference_twist = v
+        return self._to_base(v)
 
     def joint_velocity(self, jacobian: np.ndarray, reference_twist: np.ndarray) -> np.ndarray:
         """Joint velocities (rad/s) realising a TCP twist: damped least squares on the 6 x 6 TCP Jacobian."""

@@ -101,6 +101,7 @@ class Ur5eTwin:
         self.force_mode.reset()
         self._jac_q = None
         self.measured_wrench = np.zeros(6)
+        self.ft_bias = np.zeros(6)  # zero_ftsensor offset (N, Nm); the twin's own sensor needs none
         # Entering force mode at rest: let the servos, the weld and the F/T reading settle before time zero.
         zero = np.zeros(6)
         for _ in range(round(self.config.physics.settle_time_s / self.model.opt.timestep)):
@@ -192,13 +193,21 @@ class Ur5eTwin:
     def step(self, wrench_for_cycle: Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray]) -> None:
         """One 2 ms force-mode cycle; `wrench_for_cycle(time_s, tcp_pos (3,), tcp_rot (3, 3), tcp_twist (6,))` gives
         the target wrench (base frame at the TCP)."""
-        m, d = self.model, self.data
-        mujoco.mj_step1(m, d)
+        mujoco.mj_step1(self.model, self.data)
         pos, rot = self.tcp_pose_matrix()
-        twist = self.tcp_twist()
-        target = wrench_for_cycle(self.time_s, pos, rot, twist)
-        self.measured_wrench = self.tcp_wrench()
-        v_ref = self.force_mode.update(target, self.measured_wrench)
+        target = wrench_for_cycle(self.time_s, pos, rot, self.tcp_twist())
+        self.measured_wrench = self.tcp_wrench() - self.ft_bias
+        self._finish_step(self.force_mode.update(target, self.measured_wrench))
+
+    def step_twist(self, reference_twist: np.ndarray) -> None:
+        """One 2 ms cycle of position control: the joints track a reference TCP twist (6,) (m/s, rad/s, base frame),
+        as movel, servoj and speedl do on the controller. The F/T reading is still measured."""
+        mujoco.mj_step1(self.model, self.data)
+        self.measured_wrench = self.tcp_wrench() - self.ft_bias
+        self._finish_step(np.asarray(reference_twist, dtype=float))
+
+    def _finish_step(self, v_ref: np.ndarray) -> None:
+        m, d = self.model, self.data
         q = d.qpos[self._qpos_adr]
         if self._jac_q is None or np.abs(q - self._jac_q).max() > self._jac_refresh_rad:
             mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], self._tcp_id)
@@ -215,6 +224,18 @@ class Ur5eTwin:
         mujoco.mj_step2(m, d)
         self.task.update(m, d)
         self.time_s += m.opt.timestep
+
+    def zero_ft_sensor(self) -> None:
+        """zero_ftsensor(): later readings subtract the current (noise-free) payload-compensated one."""
+        self.ft_bias = self.tcp_wrench(noise=False)
+
+    def joint_positions(self) -> np.ndarray:
+        """The six arm joint angles (rad)."""
+        return self.data.qpos[self._qpos_adr].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """The six arm joint velocities (rad/s)."""
+        return self.data.qvel[self._dof_adr].copy()
 
     def forward(self) -> None:
         """Recompute poses and velocities (for observation and rendering) for the current state.

@@ -7,6 +7,7 @@ from lerobot.robots.config import RobotConfig
 from wrench_act.arm.interface import ForceModeSettings
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinPhysics
 
@@ -21,8 +22,11 @@ class UR5eFollowerConfig(RobotConfig):
     # "wrench": the action is the TCP wrench (force mode + w_cmd = w_pred - Kd xdot). "pose": the action is a TCP
     # pose executed by the Cartesian impedance law on top of force mode (the VR-style baseline).
     action_space: str = "wrench"
-    # Real arm only: controller IP.
+    # Real arm only: controller IP, driver settings (watchdogs, payload, F/T zeroing) and the Robotiq URCap port
+    # (None: no gripper).
     robot_ip: str = "192.168.1.102"
+    ur_rtde: UrRtdeSettings = field(default_factory=UrRtdeSettings)
+    robotiq_port: int | None = 63352
     # Twin only: the task scene, the first episode's seed and the pairing name a twin leader looks up.
     task: str = "peg_insertion"
     seed: int = 0

@@ -63,6 +63,8 @@ class UR5eFollower(Robot):
             robot_ip=c.robot_ip,
             action_space=c.action_space,
             impedance=c.impedance,
+            ur_rtde=c.ur_rtde,
+            robotiq_port=c.robotiq_port,
         )
         self.arm, self.cameras = make_follower_backend(spec)
         self.arm.connect()

@@ -1,0 +1,1 @@
+"""Drivers for the real hardware: one module per device protocol."""

@@ -1,0 +1,378 @@
+"""The real follower UR5e over ur_rtde: force mode at 500 Hz in a driver thread, behind the project's safety layer.
+
+Each 2 ms cycle the driver reads the TCP pose, twist and F/T from `RTDEReceiveInterface`, runs the same
+`WrenchCommandLoop.tick` / `PoseCommandLoop.tick` the twin runs (the one safety layer), and sends the result with
+`RTDEControlInterface.forceMode`. The policy or teleoperator only sets the held target (`command_wrench`).
+
+Connect: check robot mode, safety mode and the control script; set the payload; set force-mode damping and gain
+scaling; zero the F/T sensor only if the tool is at rest and unloaded; arm the controller-side watchdog; start the
+loop. Faults (link lost, stale stream, protective or emergency stop, script stopped, forceMode refused, the host
+loop overrunning its deadline) end the loop: zero wrench, `forceModeStop`, `stopScript`, and the next call on the
+arm raises an error naming the fault. Every exit path runs the same stop sequence.
+
+Sign convention: the controller's `actual_TCP_force` is the force acting on the TCP from the environment (base
+frame, payload-compensated); the project's `tcp_wrench` is what the tool applies to the environment, its
+negative. Force mode's wrench is what the robot applies to its environment, the project's convention.
+"""
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from wrench_act.arm.interface import ArmState, ForceModeSettings
+from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.errors import (
+    ArmConnectionLostError,
+    ArmNotConnectedError,
+    InvalidWrenchError,
+    SafetyFaultError,
+    WrenchActError,
+)
+from wrench_act.spatial import rotvec_to_matrix, unwrap_rotvec
+
+logger = logging.getLogger(__name__)
+
+ROBOT_MODE_RUNNING, SAFETY_MODE_NORMAL = 7, 1
+FRAME_TYPE_NOT_TRANSFORMED = 2
+BASE_FRAME = [0.0] * 6
+ALL_COMPLIANT = [1] * 6
+
+
+@dataclass
+class UrRtdeSettings:
+    """How the driver talks to the controller; units in the names."""
+
+    # Driver loop and RTDE stream frequency (Hz); e-Series runs 500 Hz.
+    frequency_hz: float = 500.0
+    # Controller-side watchdog (setWatchdog): the program stops, ending force mode, if the host sends nothing for
+    # 1 / this (Hz). 10 Hz: a dead host leaves the last wrench on for at most 0.1 s, < 1 cm at the speed limits.
+    controller_watchdog_hz: float = 10.0
+    # Host-side dead-man: a driver cycle that starts this long after the previous one is a fault (s). A plain
+    # Linux VM stalls a 2 ms sleep loop by up to 30-90 ms (benchmarks/bench_driver_loop.py); on a PREEMPT_RT
+    # lab PC lower it to 0.01.
+    max_cycle_gap_s: float = 0.05
+    # The controller's stream is stale when its timestamp has not advanced for this long (s).
+    max_stream_age_s: float = 0.05
+    # zeroFtSensor only if the tool is untouched: |F| (N) and |v| (m/s) below these, else connect fails.
+    zero_ft_max_force_n: float = 5.0
+    zero_ft_max_speed_m_s: float = 0.005
+    # Payload set on connect (kg, m in the flange frame); None keeps the controller's and logs it.
+    payload_mass_kg: float | None = None
+    payload_cog_m: tuple[float, float, float] | None = None
+    # Registers 24..47 instead of 0..23 (when a fieldbus or another RTDE client uses the lower ones).
+    upper_range_registers: bool = False
+    # Pace the loop with ur_rtde's waitPeriod (sleep, then busy-wait the last part: precise, but it keeps a core
+    # busy) or with a plain sleep (for machines with few cores, where the busy-wait starves the other threads).
+    busy_wait_pacing: bool = True
+    # Time to wait for the arm to come to rest after forceModeStop before the script is stopped (s).
+    stop_timeout_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not 1.0 <= self.frequency_hz <= 500.0:
+            raise ValueError(f"frequency_hz must lie in [1, 500], got {self.frequency_hz}")
+        if self.controller_watchdog_hz <= 0.0:
+            raise ValueError(f"controller_watchdog_hz must be positive, got {self.controller_watchdog_hz}")
+        if self.max_cycle_gap_s <= 1.0 / self.frequency_hz:
+            raise ValueError(f"max_cycle_gap_s ({self.max_cycle_gap_s}) must exceed one period")
+
+
+def _import_rtde():
+    try:
+        import rtde_control
+        import rtde_receive
+    except ImportError as exc:
+        raise WrenchActError(
+            "backend='ur_rtde' needs the ur-rtde package: pip install 'lerobot_robot_wrench_act[hw]'"
+        ) from exc
+    return rtde_control, rtde_receive
+
+
+class UrRtdeFollowerArm:
+    """The follower UR5e in force mode; every cycle's wrench comes from the command loop's `tick`."""
+
+    def __init__(
+        self,
+        robot_ip: str,
+        loop: WrenchCommandLoop | PoseCommandLoop,
+        force_mode: ForceModeSettings,
+        settings: UrRtdeSettings,
+        action_space: str = "wrench",
+        gripper=None,
+    ) -> None:
+        self.robot_ip = robot_ip
+        self.loop = loop
+        self.force_mode_settings = force_mode
+        self.settings = settings
+        self.action_space = action_space
+        self.gripper = gripper  # an object with command(pos 0..1), latest_position() and close(), or None
+        self._limits = [float(v) for v in force_mode.speed_limits]
+        self._control = None
+        self._receive = None
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self._running = threading.Event()
+        self._fault: WrenchActError | None = None
+        self._state: ArmState | None = None
+        self._rotvec_ref: np.ndarray | None = None
+        self._gripper_command = 0.0
+        self.cycle_starts_s: list[float] = []  # monotonic start of each driver cycle, for the timing benchmark
+        self.record_cycles = False
+
+    # --------------------------------------------------------------------------------------------- connect
+    @property
+    def is_connected(self) -> bool:
+        return self._control is not None
+
+    def connect(self) -> None:
+        rtde_control, rtde_receive = _import_rtde()
+        s = self.settings
+        flags = rtde_control.RTDEControlInterface.FLAG_UPLOAD_SCRIPT
+        if s.upper_range_registers:
+            flags |= rtde_control.RTDEControlInterface.FLAG_UPPER_RANGE_REGISTERS
+        try:
+            self._receive = rtde_receive.RTDEReceiveInterface(
+                self.robot_ip, s.frequency_hz, [], False, s.upper_range_registers
+            )
+            self._check_robot_ready()
+            # Constructing the control interface stops any running program and starts ur_rtde's control script.
+            self._control = rtde_control.RTDEControlInterface(self.robot_ip, s.frequency_hz, flags)
+            self._configure()
+            if self.gripper is not None:
+                self.gripper.connect()
+                self.gripper.activate()
+        except RuntimeError as exc:
+            self._close_interfaces()
+            raise ArmConnectionLostError(f"UR5e at {self.robot_ip}: {exc}") from exc
+        except WrenchActError:
+            self._close_interfaces()
+            raise
+        self._fault = None
+        self.loop.clear()
+        self._state = self._read(time.monotonic())
+        # Armed last: from here the driver loop must feed it every cycle.
+        if not self._control.setWatchdog(s.controller_watchdog_hz):
+            self._close_interfaces()
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: setWatchdog was refused")
+        self._running.set()
+        self._thread = threading.Thread(target=self._run, name=f"ur_rtde-{self.robot_ip}", daemon=True)
+        self._thread.start()
+        logger.info("UR5e %s in force mode (driver loop %.0f Hz)", self.robot_ip, s.frequency_hz)
+
+    def _check_robot_ready(self) -> None:
+        r = self._receive
+        mode, safety = r.getRobotMode(), r.getSafetyMode()
+        if mode != ROBOT_MODE_RUNNING:
+            raise SafetyFaultError(
+                f"UR5e {self.robot_ip}: robot mode {mode}, not RUNNING (7); power on and release the brakes"
+            )
+        if safety != SAFETY_MODE_NORMAL or r.isProtectiveStopped() or r.isEmergencyStopped():
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: safety mode {safety}, not NORMAL; clear the stop first")
+
+    def _configure(self) -> None:
+        c, r, s = self._control, self._receive, self.settings
+        if not c.isProgramRunning():
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: ur_rtde's control script is not running")
+        if s.payload_mass_kg is not None:
+            cog = list(s.payload_cog_m) if s.payload_cog_m is not None else []
+            if not c.setPayload(s.payload_mass_kg, cog):
+                raise SafetyFaultError(f"UR5e {self.robot_ip}: setPayload({s.payload_mass_kg} kg) was refused")
+        else:
+            logger.info("UR5e %s: keeping the controller's payload %.3f kg", self.robot_ip, r.getPayload())
+        fm = self.force_mode_settings
+        if not (c.forceModeSetDamping(fm.damping) and c.forceModeSetGainScaling(fm.gain_scaling)):
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: force-mode damping / gain scaling refused")
+        force = np.asarray(r.getActualTCPForce())[:3]
+        speed = np.asarray(r.getActualTCPSpeed())[:3]
+        if np.linalg.norm(force) > s.zero_ft_max_force_n or np.linalg.norm(speed) > s.zero_ft_max_speed_m_s:
+            raise SafetyFaultError(
+                f"UR5e {self.robot_ip}: will not zero the F/T sensor under load or in motion "
+                f"(|F| = {np.linalg.norm(force):.1f} N, |v| = {np.linalg.norm(speed):.3f} m/s); let go of the tool"
+            )
+        if not c.zeroFtSensor():
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: zeroFtSensor was refused")
+        time.sleep(0.02)  # the script manual's pause after zero_ftsensor
+
+    # ------------------------------------------------------------------------------------------ driver loop
+    def _read(self, now_s: float) -> ArmState:
+        r = self._receive
+        pose = np.asarray(r.getActualTCPPose(), dtype=float)
+        pose[3:] = unwrap_rotvec(pose[3:], self._rotvec_ref)
+        self._rotvec_ref = pose[3:].copy()
+        return ArmState(
+            time_s=float(r.getTimestamp()),
+            tcp_pose=pose,
+            tcp_twist=np.asarray(r.getActualTCPSpeed(), dtype=float),
+            tcp_wrench=-np.asarray(r.getActualTCPForce(), dtype=float),
+            gripper_pos=self._gripper_position(),
+            commanded_wrench=self.loop.last_command.copy(),
+            watchdog_tripped=self.loop.last_report.watchdog_tripped,
+        )
+
+    def _gripper_position(self) -> float:
+        return float(self.gripper.latest_position()) if self.gripper is not None else self._gripper_command
+
+    def _check_link(self, now_s: float, previous: ArmState) -> str | None:
+        """What is wrong with the controller this cycle, or None."""
+        c, r = self._control, self._receive
+        if not (r.isConnected() and c.isConnected()):
+            return "lost the RTDE connection to the controller"
+        if r.isEmergencyStopped():
+            return "emergency stop"
+        if r.isProtectiveStopped():
+            return "protective stop"
+        if r.getSafetyMode() != SAFETY_MODE_NORMAL:
+            return f"safety mode {r.getSafetyMode()} is not NORMAL"
+        if not c.isProgramRunning():
+            return "the control script stopped (controller watchdog, or a program stop)"
+        return None
+
+    def _run(self) -> None:
+        period_s = 1.0 / self.settings.frequency_hz
+        c = self._control
+        last_start_s = time.monotonic()
+        last_stamp, last_stamp_change_s = None, last_start_s
+        while self._running.is_set():
+            t_period = c.initPeriod()
+            start_s = time.monotonic()
+            if self.record_cycles:
+                self.cycle_starts_s.append(start_s)
+            gap_s = start_s - last_start_s
+            last_start_s = start_s
+            if gap_s > self.settings.max_cycle_gap_s:
+                self._fail(SafetyFaultError(
+                    f"UR5e {self.robot_ip}: host loop overran its deadline ({gap_s * 1e3:.1f} ms between 500 Hz "
+                    f"cycles, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); force mode stopped"
+                ))
+                return
+            previous = self._state
+            problem = self._check_link(start_s, previous)
+            if problem is None:
+                try:
+                    state = self._read(start_s)
+                except RuntimeError as exc:
+                    problem = f"reading the controller failed: {exc}"
+            if problem is None:
+                if state.time_s != last_stamp:
+                    last_stamp, last_stamp_change_s = state.time_s, start_s
+                elif start_s - last_stamp_change_s > self.settings.max_stream_age_s:
+                    problem = f"the controller's stream is stale ({(start_s - last_stamp_change_s) * 1e3:.0f} ms)"
+            if problem is not None:
+                error_type = ArmConnectionLostError if "connection" in problem or "stale" in problem else None
+                self._fail((error_type or SafetyFaultError)(f"UR5e {self.robot_ip}: {problem}; force mode stopped"))
+                return
+            with self._lock:
+                pos, rot = state.tcp_pose[:3], rotvec_to_matrix(state.tcp_pose[3:])
+                wrench = self.loop.tick(start_s, pos, rot, state.tcp_twist)
+                state.commanded_wrench = wrench.copy()
+                state.watchdog_tripped = self.loop.last_report.watchdog_tripped
+                self._state = state
+            if not c.forceMode(BASE_FRAME, ALL_COMPLIANT, wrench.tolist(), FRAME_TYPE_NOT_TRANSFORMED, self._limits):
+                self._fail(SafetyFaultError(f"UR5e {self.robot_ip}: the controller refused forceMode; stopped"))
+                return
+            if self.settings.busy_wait_pacing:
+                c.waitPeriod(t_period)
+            else:
+                remaining_s = start_s + period_s - time.monotonic()
+                if remaining_s > 0.0:
+                    time.sleep(remaining_s)
+
+    def _fail(self, error: WrenchActError) -> None:
+        """Latch the fault, then the stop sequence (from the driver thread)."""
+        logger.error("%s", error)
+        with self._lock:
+            self._fault = error
+            self.loop.clear()
+        self._running.clear()
+        self._stop_controller()
+
+    def _stop_controller(self) -> None:
+        """forceModeStop (ends force mode, stopl) and stopScript, as far as the link allows."""
+        c = self._control
+        if c is None:
+            return
+        try:
+            if c.isConnected() and c.isProgramRunning():
+                c.forceModeStop()
+            if c.isConnected():
+                c.stopScript()
+        except RuntimeError as exc:
+            logger.warning("UR5e %s: stop sequence incomplete (%s); the controller watchdog ends force mode",
+                           self.robot_ip, exc)
+
+    # ----------------------------------------------------------------------------------------- interface
+    def _require(self) -> None:
+        if self._control is None:
+            raise ArmNotConnectedError(f"the UR5e at {self.robot_ip} is not connected; call connect() first")
+        if self._fault is not None:
+            raise self._fault
+
+    def read_state(self) -> ArmState:
+        self._require()
+        with self._lock:
+            state = self._state
+        assert state is not None
+        return state
+
+    def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
+        return self._command("wrench", wrench, gripper_pos)
+
+    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
+        return self._command("pose", tcp_pose, gripper_pos)
+
+    def _command(self, space: str, target: np.ndarray, gripper_pos: float) -> np.ndarray:
+        self._require()
+        if self.action_space != space:
+            self.loop.clear()
+            raise ValueError(f"this follower runs the {self.action_space!r} action space, not {space!r}")
+        if not np.isfinite(gripper_pos):
+            self.loop.clear()
+            raise InvalidWrenchError(f"non-finite gripper command {gripper_pos}; holding zero wrench")
+        with self._lock:
+            accepted = self.loop.set_target(target, time.monotonic())
+        self._gripper_command = float(np.clip(gripper_pos, 0.0, 1.0))
+        if self.gripper is not None:
+            self.gripper.command(self._gripper_command)
+        return accepted
+
+    def clear_target(self) -> None:
+        with self._lock:
+            self.loop.clear()
+
+    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
+        raise NotImplementedError("the follower runs force mode; pose servoing is the leader's job")
+
+    def stop(self) -> None:
+        """Zero target, end the driver loop, then forceModeStop and stopScript."""
+        if self._control is None:
+            return
+        with self._lock:
+            self.loop.clear()
+        was_running = self._running.is_set()
+        self._running.clear()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+            self._thread = None
+        if was_running:
+            self._stop_controller()
+
+    def disconnect(self) -> None:
+        if self._control is None:
+            return
+        try:
+            self.stop()
+        finally:
+            if self.gripper is not None:
+                self.gripper.close()
+            self._close_interfaces()
+
+    def _close_interfaces(self) -> None:
+        for interface in (self._control, self._receive):
+            if interface is not None:
+                try:
+                    interface.disconnect()
+                except RuntimeError:
+                    pass
+        self._control = self._receive = None

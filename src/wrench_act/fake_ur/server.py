@@ -1,0 +1,90 @@
+"""One fake UR e-Series robot on one loopback address: controller, RTDE, dashboard and script port together."""
+
+import logging
+from dataclasses import dataclass, field
+
+from wrench_act.fake_ur.controller import FakeURController, FakeURSettings
+from wrench_act.fake_ur.dashboard import DashboardServer
+from wrench_act.fake_ur.robotiq_server import FakeRobotiq
+from wrench_act.fake_ur.rtde_server import RTDEServer
+from wrench_act.fake_ur.script_port import ScriptPort
+from wrench_act.sim.config_twin import TwinConfig
+
+logger = logging.getLogger(__name__)
+
+RTDE_PORT, DASHBOARD_PORT, SCRIPT_PORT, ROBOTIQ_PORT = 30004, 29999, 30003, 63352
+
+
+@dataclass
+class FakeURConfig:
+    """Where the fake serves and what it simulates."""
+
+    host: str = "127.0.0.1"
+    # "follower" (force mode, the task scene) or "leader" (servoL, the operator's handle).
+    role: str = "follower"
+    twin: TwinConfig = field(default_factory=TwinConfig)
+    settings: FakeURSettings = field(default_factory=FakeURSettings)
+
+    def __post_init__(self) -> None:
+        if self.role not in ("follower", "leader"):
+            raise ValueError(f"role must be 'follower' or 'leader', got {self.role!r}")
+        if not self.host.startswith("127."):
+            raise ValueError(f"the fake controller serves loopback addresses (127.x.x.x) only, got {self.host!r}")
+
+
+class FakeUR:
+    """Starts and stops every server of one fake robot; usable as a context manager."""
+
+    def __init__(self, config: FakeURConfig) -> None:
+        self.config = config
+        self.controller = FakeURController(config.twin, config.settings)
+        self.rtde = RTDEServer(self.controller, config.host, RTDE_PORT)
+        self.dashboard = DashboardServer(
+            self.controller, config.host, DASHBOARD_PORT, on_drop_connections=self.rtde.drop_connections
+        )
+        self.script_port = ScriptPort(self.controller, config.host, SCRIPT_PORT)
+        self.robotiq = FakeRobotiq(
+            config.host, ROBOTIQ_PORT, on_position=self._set_gripper, position_source=self._gripper_position
+        )
+        self._started: list = []
+
+    def _set_gripper(self, pos: float) -> None:
+        with self.controller.lock:
+            self.controller.twin.set_gripper(pos)
+
+    def _gripper_position(self) -> float:
+        with self.controller.lock:
+            return self.controller.twin.gripper_pos()
+
+    def start(self) -> "FakeUR":
+        try:
+            for server in (self.rtde, self.dashboard, self.script_port, self.robotiq):
+                server.start()
+                self._started.append(server)
+            self.controller.start()
+        except OSError:
+            self.close()
+            raise
+        logger.info(
+            "fake UR %s (%s, task %s) serving RTDE %d, dashboard %d, script %d, Robotiq %d",
+            self.config.host,
+            self.config.role,
+            self.config.twin.task,
+            RTDE_PORT,
+            DASHBOARD_PORT,
+            SCRIPT_PORT,
+            ROBOTIQ_PORT,
+        )
+        return self
+
+    def close(self) -> None:
+        for server in reversed(self._started):
+            server.close()
+        self._started.clear()
+        self.controller.close()
+
+    def __enter__(self) -> "FakeUR":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,53 @@
+"""`wrench-act-fake-ur`: serve a twin UR5e as a UR e-Series controller on a loopback address.
+
+The unmodified `ur_rtde` wheel connects to it as to a real robot (RTDE 30004, dashboard 29999, script 30003),
+so the real-hardware drivers of wrench_act can be rehearsed with contact physics and an F/T sensor. Two fakes
+run side by side on two addresses: `127.0.0.1` (follower) and `127.0.0.2` (leader). Stop with Ctrl-C.
+"""
+
+import argparse
+import logging
+import signal
+import threading
+
+from wrench_act.fake_ur.server import FakeUR, FakeURConfig
+from wrench_act.sim.config_twin import TwinConfig
+from wrench_act.sim.tasks import TASKS
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="wrench-act-fake-ur", description=__doc__.splitlines()[0])
+    p.add_argument("--host", default="127.0.0.1", help="loopback address to serve on (127.x.x.x)")
+    p.add_argument("--role", default="follower", choices=("follower", "leader"))
+    p.add_argument("--task", default="peg_insertion", choices=sorted(TASKS))
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode's scene")
+    p.add_argument("--camera-height", type=int, default=240, help="camera images (pixels)")
+    p.add_argument("--camera-width", type=int, default=320)
+    p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    a = parse_args(argv)
+    logging.basicConfig(level=a.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    twin = TwinConfig(task=a.task, seed=a.seed, image_height=a.camera_height, image_width=a.camera_width)
+    try:
+        config = FakeURConfig(host=a.host, role=a.role, twin=twin)
+    except ValueError as exc:
+        raise SystemExit(f"wrench-act-fake-ur: {exc}") from None
+    done = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: done.set())
+    try:
+        fake = FakeUR(config).start()
+    except OSError as exc:
+        raise SystemExit(f"wrench-act-fake-ur: cannot serve on {a.host}: {exc}") from None
+    print(f"wrench-act-fake-ur: {a.role} on {a.host} ready (task {a.task})", flush=True)
+    try:
+        done.wait()
+    finally:
+        fake.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,41 @@
+"""Run `wrench-act-fake-ur` for a test: a real process serving the real ur_rtde wheel on a loopback address."""
+
+import os
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from tests.cli import BIN, serve
+
+READY_TIMEOUT_S = 60.0  # the fake imports MuJoCo and builds its scene first
+DASHBOARD_PORT = 29999
+
+
+@contextmanager
+def fake_ur(host: str, log_path: Path, *args: str) -> Iterator[subprocess.Popen]:
+    """Serve a fake UR controller on `host` until the block ends, logging to `log_path`; its whole process group
+    is stopped then. A file, not a pipe: nobody reads a pipe during the test, and a full one would block the fake."""
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    command = [BIN / "wrench-act-fake-ur", "--host", host, "--camera-height", "32", "--camera-width", "32", *args]
+    with log_path.open("w") as log, serve(command, stdout=log, stderr=subprocess.STDOUT, env=env) as proc:
+        deadline = time.monotonic() + READY_TIMEOUT_S
+        while " ready " not in log_path.read_text():
+            if proc.poll() is not None:
+                raise RuntimeError(f"wrench-act-fake-ur exited with {proc.returncode}: {log_path.read_text()[-2000:]}")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"wrench-act-fake-ur on {host} not ready after {READY_TIMEOUT_S} s")
+            time.sleep(0.1)
+        yield proc
+
+
+def dashboard(host: str, command: str, timeout_s: float = 2.5) -> str:
+    """Send one dashboard command to the controller on `host`; its one-line reply."""
+    with socket.create_connection((host, DASHBOARD_PORT), timeout=timeout_s) as sock:
+        stream = sock.makefile("rw", newline="\n")
+        stream.readline()  # banner
+        stream.write(command + "\n")
+        stream.flush()
+        return stream.readline().strip()
