@@ -17,19 +17,24 @@ from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 
 @pytest.fixture
 def make_follower() -> Iterator[Callable[..., UR5eFollower]]:
-    """Factory: `make_follower(seed=0, cameras=False, **config_fields)` -> a connected `UR5eFollower`.
+    """Factory: `make_follower(seed=0, cameras=False, camera_configs=None, **config_fields)` -> a connected
+    `UR5eFollower`; `camera_configs` become the config's `cameras` (LeRobot camera configs, real-arm backend).
 
     Images are 32 x 32 unless the config fields say otherwise; with `cameras=False` the cameras are dropped after
     connect so that `get_observation` only reads the state (fast). Every follower is disconnected at teardown.
     """
     robots: list[UR5eFollower] = []
 
-    def _make(seed: int = 0, cameras: bool = False, **fields) -> UR5eFollower:
+    def _make(seed: int = 0, cameras: bool = False, camera_configs: dict | None = None, **fields) -> UR5eFollower:
+        if camera_configs is not None:  # the real-arm backend's LeRobot camera configs
+            fields["cameras"] = camera_configs
         fields.setdefault("camera_height", 32)
         fields.setdefault("camera_width", 32)
         robot = UR5eFollower(UR5eFollowerConfig(seed=seed, **fields))
         robot.connect()
         if not cameras:
+            for camera in robot.cameras.values():
+                camera.disconnect()
             robot.cameras = {}
         robots.append(robot)
         return robot

@@ -1,6 +1,8 @@
 """Run `wrench-act-fake-ur` for a test: a real process serving the real ur_rtde wheel on a loopback address."""
 
+import ctypes
 import os
+import signal
 import socket
 import subprocess
 import time
@@ -14,13 +16,20 @@ READY_TIMEOUT_S = 60.0  # the fake imports MuJoCo and builds its scene first
 DASHBOARD_PORT = 29999
 
 
+def _die_with_parent() -> None:
+    """In the child: SIGTERM when the test process dies, even if pytest is killed before its teardown runs."""
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
 @contextmanager
 def fake_ur(host: str, log_path: Path, *args: str) -> Iterator[subprocess.Popen]:
     """Serve a fake UR controller on `host` until the block ends, logging to `log_path`; its whole process group
     is stopped then. A file, not a pipe: nobody reads a pipe during the test, and a full one would block the fake."""
     env = {**os.environ, "MUJOCO_GL": "egl"}
     command = [BIN / "wrench-act-fake-ur", "--host", host, "--camera-height", "32", "--camera-width", "32", *args]
-    with log_path.open("w") as log, serve(command, stdout=log, stderr=subprocess.STDOUT, env=env) as proc:
+    with log_path.open("w") as log, serve(
+        command, stdout=log, stderr=subprocess.STDOUT, env=env, preexec_fn=_die_with_parent
+    ) as proc:
         deadline = time.monotonic() + READY_TIMEOUT_S
         while " ready " not in log_path.read_text():
             if proc.poll() is not None:

@@ -19,6 +19,7 @@ import pytest
 
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.spatial import matrix_to_rotvec, rotvec_to_matrix
@@ -105,7 +106,9 @@ def follower(request, make_follower):
             return make_follower(seed=seed, **fields)
         host = request.getfixturevalue("fake_follower")
         assert dashboard(host, f"fake reset {seed}").startswith("fake: scene reset")
-        robot = make_follower(backend="ur_rtde", robot_ip=host, ur_rtde=PHYSICS_DRIVER, **fields)
+        robot = make_follower(
+            backend="ur_rtde", robot_ip=host, ur_rtde=PHYSICS_DRIVER, camera_configs=fake_ur_cameras(host, 32, 32), **fields
+        )
         robot.send_action = _Paced(robot.send_action)
         return robot
 

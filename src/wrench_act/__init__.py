@@ -1,5 +1,6 @@
 """wrench_act: force-domain imitation learning on LeRobot. Importing it registers every wrench_act type."""
 
+from wrench_act.cameras import FakeURCamera, FakeURCameraConfig
 from wrench_act.envs import WrenchActSimEnvConfig
 from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
@@ -9,6 +10,8 @@ from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 __version__ = "0.1.0"
 
 __all__ = [
+    "FakeURCamera",
+    "FakeURCameraConfig",
     "UR5eBilateralLeader",
     "UR5eBilateralLeaderConfig",
     "UR5eFollower",

@@ -5,8 +5,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
-from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.safety import SafetyLimits
@@ -21,8 +21,31 @@ class TwinCamera:
     def __init__(self, arm: "ForceModeArm", name: str) -> None:
         self._arm, self.name = arm, name
 
+    def connect(self) -> None:
+        """Rendered on demand: nothing to open."""
+
     def read(self) -> np.ndarray:
         return self._arm.twin.render(self.name)
+
+    def disconnect(self) -> None:
+        """Nothing to close (the twin frees its renderer)."""
+
+
+class DeviceCamera:
+    """A LeRobot camera (RealSense, OpenCV, the fake UR's) read like the twin's: the newest frame, RGB uint8."""
+
+    def __init__(self, camera, timeout_ms: float = 200.0) -> None:
+        self._camera, self.timeout_ms = camera, timeout_ms
+
+    def connect(self) -> None:
+        self._camera.connect()
+
+    def read(self) -> np.ndarray:
+        return self._camera.async_read(timeout_ms=self.timeout_ms)
+
+    def disconnect(self) -> None:
+        if self._camera.is_connected:
+            self._camera.disconnect()
 
 
 @dataclass
@@ -45,6 +68,8 @@ class FollowerBackendSpec:
     ur_rtde: UrRtdeSettings | None = None
     # Real arm: the Robotiq URCap socket port on the controller; None: no gripper.
     robotiq_port: int | None = 63352
+    # Real arm: LeRobot camera configs for `top`, `side`, `wrist` (RealSense, OpenCV or the fake UR's).
+    cameras: dict | None = None
 
 
 def check_backend(backend: str) -> None:
@@ -56,7 +81,10 @@ def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict
     """The follower arm and its cameras (name -> camera with `read()`)."""
     check_backend(spec.backend)
     if spec.backend == "ur_rtde":
-        return _make_ur_rtde_follower(spec), {}
+        from lerobot.cameras.utils import make_cameras_from_configs
+
+        cameras = make_cameras_from_configs(spec.cameras or {})
+        return _make_ur_rtde_follower(spec), {name: DeviceCamera(cam) for name, cam in cameras.items()}
     from wrench_act.features import CAMERA_NAMES
     from wrench_act.sim.follower_arm import TwinFollowerArm
 

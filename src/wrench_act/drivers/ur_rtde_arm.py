@@ -50,12 +50,12 @@ class UrRtdeSettings:
     # Controller-side watchdog (setWatchdog): the program stops, ending force mode, if the host sends nothing for
     # 1 / this (Hz). 10 Hz: a dead host leaves the last wrench on for at most 0.1 s, < 1 cm at the speed limits.
     controller_watchdog_hz: float = 10.0
-    # Host-side dead-man: a driver cycle that starts this long after the previous one is a fault (s). A plain
-    # Linux VM stalls a 2 ms sleep loop by up to 30-90 ms (benchmarks/bench_driver_loop.py); on a PREEMPT_RT
-    # lab PC lower it to 0.01.
-    max_cycle_gap_s: float = 0.05
+    # Host-side dead-man: a driver cycle that starts this long after the previous one is a fault (s). With the
+    # controller watchdog above, the arm never runs on a command older than 0.1 s. This 2-core VM stalls a bare
+    # 2 ms sleep loop by up to 30-90 ms; on a PREEMPT_RT lab PC lower both (e.g. 0.02 s and 50 Hz).
+    max_cycle_gap_s: float = 0.1
     # The controller's stream is stale when its timestamp has not advanced for this long (s).
-    max_stream_age_s: float = 0.05
+    max_stream_age_s: float = 0.1
     # zeroFtSensor only if the tool is untouched: |F| (N) and |v| (m/s) below these, else connect fails.
     zero_ft_max_force_n: float = 5.0
     zero_ft_max_speed_m_s: float = 0.005
@@ -118,6 +118,7 @@ class UrRtdeFollowerArm:
         self._state: ArmState | None = None
         self._rotvec_ref: np.ndarray | None = None
         self._gripper_command = 0.0
+        self._last_cycle_end_s = 0.0  # monotonic time the driver loop last completed a cycle (s)
         self.cycle_starts_s: list[float] = []  # monotonic start of each driver cycle, for the timing benchmark
         self.record_cycles = False
 
@@ -152,6 +153,7 @@ class UrRtdeFollowerArm:
         self._fault = None
         self.loop.clear()
         self._state = self._read(time.monotonic())
+        self._last_cycle_end_s = time.monotonic()
         # Armed last: from here the driver loop must feed it every cycle.
         if not self._control.setWatchdog(s.controller_watchdog_hz):
             self._close_interfaces()
@@ -229,6 +231,22 @@ class UrRtdeFollowerArm:
             return "the control script stopped (controller watchdog, or a program stop)"
         return None
 
+    def _diagnose(self, problem: str) -> str:
+        """Name the cause: the two interfaces' streams of one controller cycle arrive a moment apart, so a stopped
+        script may show before the safety bits that explain it. Wait up to 5 stream periods for them."""
+        r = self._receive
+        deadline = time.monotonic() + 5.0 / self.settings.frequency_hz
+        while True:
+            if r.isEmergencyStopped():
+                return "emergency stop"
+            if r.isProtectiveStopped():
+                return "protective stop"
+            if r.getSafetyMode() != SAFETY_MODE_NORMAL:
+                return f"safety mode {r.getSafetyMode()} is not NORMAL"
+            if time.monotonic() > deadline:
+                return problem
+            time.sleep(0.001)
+
     def _run(self) -> None:
         period_s = 1.0 / self.settings.frequency_hz
         c = self._control
@@ -259,6 +277,8 @@ class UrRtdeFollowerArm:
                     last_stamp, last_stamp_change_s = state.time_s, start_s
                 elif start_s - last_stamp_change_s > self.settings.max_stream_age_s:
                     problem = f"the controller's stream is stale ({(start_s - last_stamp_change_s) * 1e3:.0f} ms)"
+            if problem is not None and "connection" not in problem:
+                problem = self._diagnose(problem)
             if problem is not None:
                 error_type = ArmConnectionLostError if "connection" in problem or "stale" in problem else None
                 self._fail((error_type or SafetyFaultError)(f"UR5e {self.robot_ip}: {problem}; force mode stopped"))
@@ -269,9 +289,21 @@ class UrRtdeFollowerArm:
                 state.commanded_wrench = wrench.copy()
                 state.watchdog_tripped = self.loop.last_report.watchdog_tripped
                 self._state = state
-            if not c.forceMode(BASE_FRAME, ALL_COMPLIANT, wrench.tolist(), FRAME_TYPE_NOT_TRANSFORMED, self._limits):
-                self._fail(SafetyFaultError(f"UR5e {self.robot_ip}: the controller refused forceMode; stopped"))
+            sent_s = time.monotonic()
+            ok = c.forceMode(BASE_FRAME, ALL_COMPLIANT, wrench.tolist(), FRAME_TYPE_NOT_TRANSFORMED, self._limits)
+            blocked_s = time.monotonic() - sent_s
+            if blocked_s > self.settings.max_cycle_gap_s:
+                # ur_rtde reconnects inside a call whose write failed: the link dropped under this cycle.
+                self._fail(ArmConnectionLostError(
+                    f"UR5e {self.robot_ip}: lost the RTDE connection (forceMode blocked {blocked_s * 1e3:.0f} ms "
+                    "while ur_rtde reconnected); force mode stopped"
+                ))
                 return
+            if not ok:
+                cause = self._diagnose("the controller refused forceMode (script not running)")
+                self._fail(SafetyFaultError(f"UR5e {self.robot_ip}: {cause}; force mode stopped"))
+                return
+            self._last_cycle_end_s = time.monotonic()
             if self.settings.busy_wait_pacing:
                 c.waitPeriod(t_period)
             else:
@@ -308,6 +340,18 @@ class UrRtdeFollowerArm:
             raise ArmNotConnectedError(f"the UR5e at {self.robot_ip} is not connected; call connect() first")
         if self._fault is not None:
             raise self._fault
+        if not self._receive.isConnected():
+            raise ArmConnectionLostError(
+                f"UR5e {self.robot_ip}: lost the RTDE connection to the controller; its watchdog stops force mode"
+            )
+        stuck_s = time.monotonic() - self._last_cycle_end_s
+        if stuck_s > self.settings.max_cycle_gap_s + 1.0 / self.settings.frequency_hz:
+            # The driver thread is blocked (inside a ur_rtde call, or starved): its state is not current.
+            raise SafetyFaultError(
+                f"UR5e {self.robot_ip}: host loop overran its deadline (no 500 Hz cycle completed for "
+                f"{stuck_s * 1e3:.0f} ms, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); the controller "
+                "watchdog stops force mode"
+            )
 
     def read_state(self) -> ArmState:
         self._require()

@@ -124,16 +124,17 @@ class FakeURController:
 
     def _run(self) -> None:
         dt = self.settings.cycle_s
-        next_s = time.monotonic()
+        next_s = previous_s = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
             if now < next_s:
                 time.sleep(next_s - now)
                 continue
-            late_s = now - next_s
-            if late_s > 2 * dt:
+            stalled_s, previous_s = now - previous_s - dt, now
+            if stalled_s > dt:
                 # The fake itself stalled (a Python process on a loaded machine): its client cannot be blamed.
-                self._last_kick_s += late_s
+                self._last_kick_s += stalled_s
+            late_s = now - next_s
             if late_s > self.settings.max_catch_up_s:
                 skipped = int(late_s / dt)
                 self.overrun_cycles += skipped
@@ -220,10 +221,12 @@ class FakeURController:
             return True
 
     def reset_scene(self, seed: int | None) -> None:
-        """Fake only: a new episode of the twin task (the person resetting the scene)."""
+        """Fake only: a new episode of the twin task, as a person resets the cell: stops released, program stopped."""
         with self.lock:
-            self._end_motion()
+            self.stop_program("scene reset")
+            self.safety_mode = SAFETY_MODE_NORMAL
             self.twin.reset(seed)
+            self._mode, self._twist = "idle", np.zeros(6)
 
     def _log_event(self, message: str) -> None:
         logger.warning("fake UR: %s", message)
@@ -281,6 +284,11 @@ class FakeURController:
     def stop_l(self, deceleration: float) -> None:
         self._stop_decel = deceleration if deceleration > 0 else 10.0
         self._mode = "stopping"
+
+    @property
+    def motion_mode(self) -> str:
+        """idle, force, movel, servo, speed, stopping or teach."""
+        return self._mode
 
     def motion_done(self) -> bool:
         return self._mode in ("idle", "force", "teach", "servo", "speed")

@@ -5,7 +5,8 @@ It answers the commands ur_rtde's DashboardClient sends with the replies it chec
 the controller's own reply, `could not understand: '<command>'`.
 
 Fake-only commands, for rehearsing faults (a real controller answers them "could not understand"):
-`fake reset [seed]`, `fake protective_stop`, `fake emergency_stop`, `fake drop_connections`, `fake status`.
+`fake reset [seed]` (new scene; stops cleared, program stopped), `fake protective_stop`, `fake emergency_stop`,
+`fake drop_connections`, `fake status`, `fake last_event`.
 """
 
 import logging
@@ -160,10 +161,12 @@ class DashboardServer:
         if words == ["drop_connections"] and self.on_drop_connections is not None:
             self.on_drop_connections()
             return "fake: RTDE connections dropped"
+        if words == ["last_event"]:
+            return f"fake: {c.events[-1] if c.events else 'none'}"
         if words == ["status"]:
             return (
                 f"fake: cycles {c.cycles} overrun_cycles {c.overrun_cycles} runtime_state {c.runtime_state} "
-                f"safety_mode {c.safety_mode} events {len(c.events)}"
+                f"safety_mode {c.safety_mode} motion {c.motion_mode} events {len(c.events)}"
             )
         return f"could not understand: 'fake {' '.join(words)}'"
 

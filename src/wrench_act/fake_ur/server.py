@@ -3,6 +3,7 @@
 import logging
 from dataclasses import dataclass, field
 
+from wrench_act.fake_ur.camera_server import CAMERA_PORT, FakeCameraServer
 from wrench_act.fake_ur.controller import FakeURController, FakeURSettings
 from wrench_act.fake_ur.dashboard import DashboardServer
 from wrench_act.fake_ur.robotiq_server import FakeRobotiq
@@ -46,6 +47,12 @@ class FakeUR:
         self.robotiq = FakeRobotiq(
             config.host, ROBOTIQ_PORT, on_position=self._set_gripper, position_source=self._gripper_position
         )
+        servers = [self.rtde, self.dashboard, self.script_port, self.robotiq]
+        self.cameras: FakeCameraServer | None = None
+        if config.role == "follower":
+            self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
+            servers.append(self.cameras)
+        self._servers = servers
         self._started: list = []
 
     def _set_gripper(self, pos: float) -> None:
@@ -58,7 +65,7 @@ class FakeUR:
 
     def start(self) -> "FakeUR":
         try:
-            for server in (self.rtde, self.dashboard, self.script_port, self.robotiq):
+            for server in self._servers:
                 server.start()
                 self._started.append(server)
             self.controller.start()
@@ -66,7 +73,7 @@ class FakeUR:
             self.close()
             raise
         logger.info(
-            "fake UR %s (%s, task %s) serving RTDE %d, dashboard %d, script %d, Robotiq %d",
+            "fake UR %s (%s, task %s) serving RTDE %d, dashboard %d, script %d, Robotiq %d%s",
             self.config.host,
             self.config.role,
             self.config.twin.task,
@@ -74,6 +81,7 @@ class FakeUR:
             DASHBOARD_PORT,
             SCRIPT_PORT,
             ROBOTIQ_PORT,
+            f", cameras {CAMERA_PORT}" if self.cameras is not None else "",
         )
         return self
 

@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass, field
 
+from lerobot.cameras import CameraConfig
 from lerobot.robots.config import RobotConfig
 
 from wrench_act.arm.interface import ForceModeSettings
@@ -27,6 +28,9 @@ class UR5eFollowerConfig(RobotConfig):
     robot_ip: str = "192.168.1.102"
     ur_rtde: UrRtdeSettings = field(default_factory=UrRtdeSettings)
     robotiq_port: int | None = 63352
+    # Real arm only: LeRobot camera configs named `top`, `side` and `wrist`, each camera_height x camera_width
+    # (RealSense by serial number, OpenCV, or `wrench_act_fake_ur` for the fake controller). The twin renders its own.
+    cameras: dict[str, CameraConfig] = field(default_factory=dict)
     # Twin only: the task scene, the first episode's seed and the pairing name a twin leader looks up.
     task: str = "peg_insertion"
     seed: int = 0
@@ -47,3 +51,20 @@ class UR5eFollowerConfig(RobotConfig):
 
         check_backend(self.backend)
         action_names(self.action_space)
+        if self.backend == "ur_rtde":
+            self._check_cameras()
+
+    def _check_cameras(self) -> None:
+        from wrench_act.features import CAMERA_NAMES
+
+        if sorted(self.cameras) != sorted(CAMERA_NAMES):
+            raise ValueError(
+                f"backend='ur_rtde' needs --robot.cameras with exactly {list(CAMERA_NAMES)}, got {sorted(self.cameras)} "
+                "(see configs/record_fake_pair.json and configs/record_real_pair.json)"
+            )
+        for name, cam in self.cameras.items():
+            if (cam.height, cam.width) != (self.camera_height, self.camera_width):
+                raise ValueError(
+                    f"camera {name!r} is {cam.height}x{cam.width}; the robot's camera_height x camera_width is "
+                    f"{self.camera_height}x{self.camera_width}: make them equal"
+                )

@@ -65,9 +65,16 @@ class UR5eFollower(Robot):
             impedance=c.impedance,
             ur_rtde=c.ur_rtde,
             robotiq_port=c.robotiq_port,
+            cameras=c.cameras,
         )
         self.arm, self.cameras = make_follower_backend(spec)
         self.arm.connect()
+        try:
+            for camera in self.cameras.values():
+                camera.connect()
+        except Exception:
+            self._close()
+            raise
         logger.info("%s connected (backend=%s, task=%s)", self, c.backend, c.task)
 
     def calibrate(self) -> None:
@@ -130,9 +137,14 @@ class UR5eFollower(Robot):
     def disconnect(self) -> None:
         if self.arm is None:
             raise DeviceNotConnectedError(f"{self} is not connected.")
+        self._close()
+        logger.info("%s disconnected, force mode stopped", self)
+
+    def _close(self) -> None:
+        """Force mode off first, then the cameras; whatever fails, nothing is left open."""
         try:
             self.arm.disconnect()
         finally:
-            self.arm = None
-            self.cameras = {}
-            logger.info("%s disconnected, force mode stopped", self)
+            cameras, self.arm, self.cameras = self.cameras, None, {}
+            for camera in cameras.values():
+                camera.disconnect()

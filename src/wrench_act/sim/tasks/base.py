@@ -35,7 +35,7 @@ class Task(abc.ABC):
     def randomize(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
         """Place the task's objects for a new episode (before mj_forward)."""
 
-    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:  # noqa: B027 (optional hook)
+    def update(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Called after every 2 ms force-mode cycle: tasks with memory (a drawn line, a latched detent) track it."""
 
     @abc.abstractmethod
