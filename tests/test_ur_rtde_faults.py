@@ -40,7 +40,7 @@ def fake(tmp_path_factory: pytest.TempPathFactory):
 @pytest.fixture
 def follower(fake, make_follower):
     """A follower in force mode on a fresh scene, with the driver's default safety settings, moving at 2 cm/s."""
-    dashboard(HOST, "unlock protective stop")
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
     assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
     robot = make_follower(backend="ur_rtde", robot_ip=HOST, camera_configs=fake_ur_cameras(HOST, 32, 32))
     for _ in range(10):
@@ -114,6 +114,7 @@ def test_host_loop_stall_is_a_fault_that_stops_force_mode(follower) -> None:
 
 def test_controller_watchdog_stops_force_mode_when_the_host_goes_silent(fake, make_follower) -> None:
     """The controller-side watchdog (setWatchdog) catches a host that stops sending, whatever the host does."""
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
     assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
     robot = make_follower(backend="ur_rtde", robot_ip=HOST, camera_configs=fake_ur_cameras(HOST, 32, 32))
     robot.arm._running.clear()  # the driver thread ends without its stop sequence, as if the process hung

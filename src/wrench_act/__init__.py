@@ -1,5 +1,11 @@
 """wrench_act: force-domain imitation learning on LeRobot. Importing it registers every wrench_act type."""
 
+import os
+
+if "DISPLAY" not in os.environ and "WAYLAND_DISPLAY" not in os.environ:
+    # No screen (a server, CI, the fake controller): MuJoCo must render offscreen; its GLFW default cannot.
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
 from wrench_act.cameras import FakeURCamera, FakeURCameraConfig
 from wrench_act.envs import WrenchActSimEnvConfig
 from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig

@@ -9,6 +9,7 @@ from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+from wrench_act.drivers.ur_rtde_leader import LeaderSettings
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinConfig, TwinPhysics
 
@@ -132,13 +133,21 @@ def _make_ur_rtde_follower(spec: FollowerBackendSpec) -> ForceModeArm:
     )
 
 
-def make_leader_backend(backend: str, task: str, twin_id: str, seed: int, follower_ip: str = "") -> ForceModeArm:
-    """The leader arm: the twin's scripted person, or (later) the real leader UR5e with its Axia80 handle."""
+def make_leader_backend(
+    backend: str,
+    task: str,
+    twin_id: str,
+    seed: int,
+    follower_ip: str = "",
+    leader_ip: str = "",
+    leader: LeaderSettings | None = None,
+) -> ForceModeArm:
+    """The leader arm: the twin's scripted person, or the real leader UR5e with its Axia80 handle."""
     check_backend(backend)
     if backend == "ur_rtde":
-        raise NotImplementedError(
-            "the ur_rtde leader driver is not built yet; use backend='twin' (the MuJoCo twin) until it lands"
-        )
+        from wrench_act.drivers.ur_rtde_leader import UrRtdeLeaderArm
+
+        return UrRtdeLeaderArm(leader_ip, follower_ip, leader or LeaderSettings())
     from wrench_act.sim.leader_arm import TwinLeaderArm
 
     return TwinLeaderArm(task, twin_id=twin_id, seed=seed)

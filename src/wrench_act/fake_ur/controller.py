@@ -79,6 +79,7 @@ class FakeURController:
         self.payload_mass_kg = self.twin.payload_mass_kg
         self.payload_cog_m = np.zeros(3)
         self.tcp_offset = np.zeros(6)
+        self.digital_input_bits = 0  # actual_digital_input_bits: standard 0-7, configurable 8-15, tool 16-17
         self.script: VirtualControlScript | None = None
         self.timestamp_s = 0.0
         self.cycles = 0
@@ -221,12 +222,38 @@ class FakeURController:
             return True
 
     def reset_scene(self, seed: int | None) -> None:
-        """Fake only: a new episode of the twin task, as a person resets the cell: stops released, program stopped."""
+        """Fake only: a new episode of the twin task, as the person resets the cell between episodes. The program
+        and force mode keep running (the arm is back home at rest); stops are not touched."""
         with self.lock:
-            self.stop_program("scene reset")
-            self.safety_mode = SAFETY_MODE_NORMAL
+            force = self._mode == "force"
             self.twin.reset(seed)
+            self._twist = np.zeros(6)
+            if not force:
+                self._mode = "idle"
+
+    def clear_stops(self) -> None:
+        """Fake only: release protective and emergency stops and stop the program, as after a manual recovery."""
+        with self.lock:
+            self.stop_program("stops cleared")
+            self.safety_mode = SAFETY_MODE_NORMAL
             self._mode, self._twist = "idle", np.zeros(6)
+
+    def person_state(self) -> dict[str, object]:
+        """Fake only: what the scripted person at the leader sees and feels of this follower and its scene."""
+        with self.lock:
+            twin = self.twin
+            twin.forward()
+            return {
+                "episode": twin.episode_index,
+                "time_s": twin.time_s,
+                "tcp_pose": twin.tcp_pose().tolist(),
+                "tcp_twist": twin.tcp_twist().tolist(),
+                "tcp_wrench": twin.measured_wrench.tolist(),
+                "goal": {k: np.asarray(v).tolist() for k, v in twin.goal().items()},
+                "success": bool(twin.is_success()),
+                "force_mode": self._mode == "force",
+                "time_limit_s": twin.task.time_limit_s,
+            }
 
     def _log_event(self, message: str) -> None:
         logger.warning("fake UR: %s", message)
@@ -413,7 +440,7 @@ class FakeURController:
             "actual_TCP_force": list(env_on_tool),
             "target_TCP_pose": list(self._goal if self._goal is not None else pose),
             "target_TCP_speed": list(self._twist),
-            "actual_digital_input_bits": 0,
+            "actual_digital_input_bits": self.digital_input_bits,
             "joint_temperatures": [30.0] * 6,
             "actual_execution_time": 0.3,
             "robot_mode": self.robot_mode,

@@ -5,10 +5,12 @@ It answers the commands ur_rtde's DashboardClient sends with the replies it chec
 the controller's own reply, `could not understand: '<command>'`.
 
 Fake-only commands, for rehearsing faults (a real controller answers them "could not understand"):
-`fake reset [seed]` (new scene; stops cleared, program stopped), `fake protective_stop`, `fake emergency_stop`,
-`fake drop_connections`, `fake status`, `fake last_event`.
+`fake reset [seed]` (a new scene; the program and force mode go on), `fake clear_stops` (stops released, program
+stopped), `fake protective_stop`, `fake emergency_stop`, `fake drop_connections`, `fake status`, `fake last_event`,
+`fake state` (JSON: what the scripted person at the leader sees of this follower and its scene).
 """
 
+import json
 import logging
 import socket
 import threading
@@ -152,6 +154,11 @@ class DashboardServer:
         if words[:1] == ["reset"]:
             c.reset_scene(int(words[1]) if len(words) > 1 and words[1].lstrip("-").isdigit() else None)
             return f"fake: scene reset (episode {c.twin.episode_index})"
+        if words == ["clear_stops"]:
+            c.clear_stops()
+            return "fake: stops cleared, program stopped"
+        if words == ["state"]:
+            return "fake: " + json.dumps(c.person_state(), separators=(",", ":"))
         if words == ["protective_stop"]:
             c.protective_stop("injected from the dashboard")
             return "fake: protective stop"

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from wrench_act.fake_ur.camera_server import CAMERA_PORT, FakeCameraServer
 from wrench_act.fake_ur.controller import FakeURController, FakeURSettings
 from wrench_act.fake_ur.dashboard import DashboardServer
+from wrench_act.fake_ur.netft_server import FakeNetFT
+from wrench_act.fake_ur.person import PersonSettings, ScriptedPerson
 from wrench_act.fake_ur.robotiq_server import FakeRobotiq
 from wrench_act.fake_ur.rtde_server import RTDEServer
 from wrench_act.fake_ur.script_port import ScriptPort
@@ -13,7 +15,7 @@ from wrench_act.sim.config_twin import TwinConfig
 
 logger = logging.getLogger(__name__)
 
-RTDE_PORT, DASHBOARD_PORT, SCRIPT_PORT, ROBOTIQ_PORT = 30004, 29999, 30003, 63352
+RTDE_PORT, DASHBOARD_PORT, SCRIPT_PORT, ROBOTIQ_PORT, NETFT_PORT = 30004, 29999, 30003, 63352, 49152
 
 
 @dataclass
@@ -25,6 +27,8 @@ class FakeURConfig:
     role: str = "follower"
     twin: TwinConfig = field(default_factory=TwinConfig)
     settings: FakeURSettings = field(default_factory=FakeURSettings)
+    # Leader only: the follower fake whose scene the scripted person at the handle watches (None: nobody pushes).
+    follower_host: str | None = None
 
     def __post_init__(self) -> None:
         if self.role not in ("follower", "leader"):
@@ -49,9 +53,18 @@ class FakeUR:
         )
         servers = [self.rtde, self.dashboard, self.script_port, self.robotiq]
         self.cameras: FakeCameraServer | None = None
+        self.person: ScriptedPerson | None = None
         if config.role == "follower":
             self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
             servers.append(self.cameras)
+        else:
+            # The leader moves in free space above the follower's scene: its own copy of the scene never collides.
+            self.controller.twin.disable_contacts()
+            if config.follower_host is not None:
+                person = PersonSettings(config.follower_host, task=config.twin.task, seed=config.twin.seed)
+                self.person = ScriptedPerson(self.controller, person)
+            source = self.person.sensor_wrench if self.person is not None else None
+            servers.append(FakeNetFT(config.host, NETFT_PORT, wrench_source=source))
         self._servers = servers
         self._started: list = []
 
@@ -69,6 +82,8 @@ class FakeUR:
                 server.start()
                 self._started.append(server)
             self.controller.start()
+            if self.person is not None:
+                self.person.start()
         except OSError:
             self.close()
             raise
@@ -86,6 +101,8 @@ class FakeUR:
         return self
 
     def close(self) -> None:
+        if self.person is not None:
+            self.person.close()
         for server in reversed(self._started):
             server.close()
         self._started.clear()

@@ -2,7 +2,8 @@
 
 The unmodified `ur_rtde` wheel connects to it as to a real robot (RTDE 30004, dashboard 29999, script 30003),
 so the real-hardware drivers of wrench_act can be rehearsed with contact physics and an F/T sensor. Two fakes
-run side by side on two addresses: `127.0.0.1` (follower) and `127.0.0.2` (leader). Stop with Ctrl-C.
+run side by side on two addresses: `127.0.0.1` (follower) and `127.0.0.2` (leader, with `--follower-host
+127.0.0.1`: a scripted person pushes its Axia80 handle, served as a Net F/T on port 49152). Stop with Ctrl-C.
 """
 
 import argparse
@@ -20,6 +21,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--host", default="127.0.0.1", help="loopback address to serve on (127.x.x.x)")
     p.add_argument("--role", default="follower", choices=("follower", "leader"))
     p.add_argument("--task", default="peg_insertion", choices=sorted(TASKS))
+    p.add_argument(
+        "--follower-host",
+        default=None,
+        help="leader only: the follower fake whose scene the scripted person at the handle watches",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode's scene")
     p.add_argument("--camera-height", type=int, default=240, help="camera images (pixels)")
     p.add_argument("--camera-width", type=int, default=320)
@@ -32,7 +38,7 @@ def main(argv: list[str] | None = None) -> None:
     logging.basicConfig(level=a.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     twin = TwinConfig(task=a.task, seed=a.seed, image_height=a.camera_height, image_width=a.camera_width)
     try:
-        config = FakeURConfig(host=a.host, role=a.role, twin=twin)
+        config = FakeURConfig(host=a.host, role=a.role, twin=twin, follower_host=a.follower_host)
     except ValueError as exc:
         raise SystemExit(f"wrench-act-fake-ur: {exc}") from None
     done = threading.Event()
@@ -40,7 +46,7 @@ def main(argv: list[str] | None = None) -> None:
         signal.signal(sig, lambda *_: done.set())
     try:
         fake = FakeUR(config).start()
-    except OSError as exc:
+    except (OSError, RuntimeError) as exc:
         raise SystemExit(f"wrench-act-fake-ur: cannot serve on {a.host}: {exc}") from None
     print(f"wrench-act-fake-ur: {a.role} on {a.host} ready (task {a.task})", flush=True)
     try:

@@ -150,6 +150,16 @@ class Ur5eTwin:
         """TCP position (3,) m and rotation (3, 3) in the base frame."""
         return self.data.site_xpos[self._tcp_id], self.data.site_xmat[self._tcp_id].reshape(3, 3)
 
+    def ft_sensor_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """F/T sensor origin (3,) m and frame rotation (3, 3) in the base frame."""
+        d = self.data
+        return d.site_xpos[self._ft_site_id].copy(), d.site_xmat[self._ft_site_id].reshape(3, 3).copy()
+
+    def disable_contacts(self) -> None:
+        """No geom collides any more (a leader arm in free space, mirroring a follower that touches things)."""
+        self.model.geom_contype[:] = 0
+        self.model.geom_conaffinity[:] = 0
+
     def tcp_pose(self) -> np.ndarray:
         """TCP pose (6,): position (m) and canonical rotation vector (rad), base frame."""
         pos, rot = self.tcp_pose_matrix()

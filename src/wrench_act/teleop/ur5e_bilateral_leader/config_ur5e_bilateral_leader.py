@@ -1,8 +1,10 @@
 """Configuration of the `ur5e_bilateral_leader` teleoperator: a leader UR5e with an F/T handle."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
+
+from wrench_act.drivers.ur_rtde_leader import LeaderSettings
 
 
 @TeleoperatorConfig.register_subclass("ur5e_bilateral_leader")
@@ -15,6 +17,8 @@ class UR5eBilateralLeaderConfig(TeleoperatorConfig):
     # Real arms only: the leader's controller, and the follower's, which the leader reads to mirror its pose.
     leader_ip: str = "192.168.1.101"
     follower_ip: str = "192.168.1.102"
+    # Real arms only: the handle's Axia80, its geometry, deadbands, scales, servoL values and the gripper input.
+    leader: LeaderSettings = field(default_factory=LeaderSettings)
     # Twin only: the task the scripted person performs, its seed, and the follower twin it pairs with.
     task: str = "peg_insertion"
     seed: int = 0

@@ -49,7 +49,7 @@ class UR5eBilateralLeader(Teleoperator):
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
         c = self.config
-        self.arm = make_leader_backend(c.backend, c.task, c.twin_id, c.seed, c.follower_ip)
+        self.arm = make_leader_backend(c.backend, c.task, c.twin_id, c.seed, c.follower_ip, c.leader_ip, c.leader)
         self.arm.connect()
         logger.info("%s connected (backend=%s, task=%s)", self, c.backend, c.task)
 

@@ -1,0 +1,270 @@
+"""The real leader UR5e over ur_rtde: it mirrors the follower with servoL at 500 Hz; its Axia80 handle gives the action.
+
+Connect: check both controllers, tare the handle sensor (only while nobody touches it), move the leader slowly
+(`moveL`) to the follower's pose so the first servo target is never a jump, then a 500 Hz thread servoL's the
+leader to the follower's TCP pose, read straight from the follower controller (`follower_ip`). The thread stops
+servoing when the follower stops (protective or emergency stop, link lost): the leader never chases a frozen arm.
+
+The action (`read_state().tcp_wrench`) is the operator's wrench on the handle, mapped into the follower's base
+frame at the TCP: sensor frame -> leader TCP frame (handle geometry from the config) -> leader base frame (the
+leader's TCP rotation) -> follower base frame (`leader_to_follower_rotvec`), torque moved from the sensor origin to
+the TCP, then a deadband and a scale. The Net F/T reports the load the hand applies to the handle, which is the
+wrench the operator wants the follower tool to apply to its environment. The gripper command is a leader input
+bit (`gripper_input_bit`, default the tool digital input 0): held = close.
+"""
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from wrench_act.arm.interface import ArmState
+from wrench_act.drivers.netft import NetFTConfig, NetFTReader
+from wrench_act.drivers.ur_rtde_arm import ROBOT_MODE_RUNNING, SAFETY_MODE_NORMAL, _import_rtde
+from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, SafetyFaultError, WrenchActError
+from wrench_act.spatial import cross3, rotvec_to_matrix, unwrap_rotvec
+
+logger = logging.getLogger(__name__)
+
+RUNTIME_PLAYING = 2
+
+
+@dataclass
+class LeaderSettings:
+    """The leader arm, its handle and how its wrench becomes the follower's action; units in the names."""
+
+    # The handle's Net F/T (Axia80); None: the leader controller's address (as the fake serves it).
+    sensor_ip: str | None = None
+    sensor_port: int = 49152
+    counts_per_force: float = 1_000_000.0
+    counts_per_torque: float = 1_000_000.0
+    sensor_stale_after_s: float = 0.1  # as the arm drivers' dead-man: 5 control steps at 50 Hz
+    # Sensor frame in the leader TCP frame: origin (m) and rotation vector (rad). The defaults are the twin's
+    # geometry: the sensor on the flange, the TCP 0.165 m further along the tool axis, axes aligned.
+    sensor_position_in_tcp_m: tuple[float, float, float] = (0.0, 0.0, -0.165)
+    sensor_rotvec_in_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Rotation from the leader's base frame to the follower's (rad); zero when both arms are mounted alike.
+    leader_to_follower_rotvec: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Below these the hand is taken as resting on the handle (N, Nm); above, the excess passes.
+    force_deadband_n: float = 0.3
+    torque_deadband_nm: float = 0.02
+    force_scale: float = 1.0
+    torque_scale: float = 1.0
+    # servoL at 500 Hz: lookahead (s) in [0.03, 0.2], gain in [100, 2000] (ur_rtde's real-time guide: 0.1, 600).
+    servo_lookahead_s: float = 0.1
+    servo_gain: float = 300.0
+    # The slow moveL to the follower's pose before mirroring starts (m/s, m/s^2).
+    approach_speed_m_s: float = 0.05
+    approach_acceleration_m_s2: float = 0.5
+    # Gripper command: a bit of actual_digital_input_bits (16 = tool digital input 0), held = close.
+    gripper_input_bit: int = 16
+    frequency_hz: float = 500.0
+    max_cycle_gap_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not 0.03 <= self.servo_lookahead_s <= 0.2:
+            raise ValueError(f"servo_lookahead_s must lie in [0.03, 0.2] s, got {self.servo_lookahead_s}")
+        if not 100.0 <= self.servo_gain <= 2000.0:
+            raise ValueError(f"servo_gain must lie in [100, 2000], got {self.servo_gain}")
+        if min(self.force_deadband_n, self.torque_deadband_nm) < 0.0:
+            raise ValueError("deadbands must be non-negative")
+        if not 0 <= self.gripper_input_bit < 64:
+            raise ValueError(f"gripper_input_bit must lie in 0..63, got {self.gripper_input_bit}")
+
+
+def _deadband(v: np.ndarray, width: float) -> np.ndarray:
+    norm = float(np.linalg.norm(v))
+    return v * ((norm - width) / norm) if norm > width else np.zeros(3)
+
+
+def handle_wrench_to_follower(
+    sensor_wrench: np.ndarray, leader_tcp_pose: np.ndarray, settings: LeaderSettings
+) -> np.ndarray:
+    """The operator's handle wrench (6,) (sensor frame, about the sensor origin; N, Nm) as the follower action:
+    follower base frame at the TCP, deadband and scale applied."""
+    r_tcp_sensor = rotvec_to_matrix(np.asarray(settings.sensor_rotvec_in_tcp))
+    force_tcp = r_tcp_sensor @ sensor_wrench[:3]
+    torque_tcp = r_tcp_sensor @ sensor_wrench[3:] + cross3(np.asarray(settings.sensor_position_in_tcp_m), force_tcp)
+    r_base = rotvec_to_matrix(np.asarray(settings.leader_to_follower_rotvec)) @ rotvec_to_matrix(leader_tcp_pose[3:])
+    force = _deadband(r_base @ force_tcp, settings.force_deadband_n) * settings.force_scale
+    torque = _deadband(r_base @ torque_tcp, settings.torque_deadband_nm) * settings.torque_scale
+    return np.concatenate([force, torque])
+
+
+class UrRtdeLeaderArm:
+    """The leader UR5e with its Axia80 handle, mirroring the follower."""
+
+    def __init__(self, leader_ip: str, follower_ip: str, settings: LeaderSettings) -> None:
+        self.leader_ip, self.follower_ip, self.settings = leader_ip, follower_ip, settings
+        self.sensor = NetFTReader(
+            NetFTConfig(
+                sensor_ip=settings.sensor_ip or leader_ip,
+                port=settings.sensor_port,
+                counts_per_force=settings.counts_per_force,
+                counts_per_torque=settings.counts_per_torque,
+                stale_after_s=settings.sensor_stale_after_s,
+            )
+        )
+        self._control = self._receive = self._follower = None
+        self._thread: threading.Thread | None = None
+        self._running = threading.Event()
+        self._fault: WrenchActError | None = None
+        self._rotvec_ref: np.ndarray | None = None
+        self._last_cycle_end_s = 0.0
+
+    @property
+    def is_connected(self) -> bool:
+        return self._control is not None
+
+    def connect(self) -> None:
+        rtde_control, rtde_receive = _import_rtde()
+        s = self.settings
+        try:
+            self._follower = rtde_receive.RTDEReceiveInterface(self.follower_ip, s.frequency_hz)
+            self._receive = rtde_receive.RTDEReceiveInterface(self.leader_ip, s.frequency_hz)
+            for name, r in (("leader", self._receive), ("follower", self._follower)):
+                if r.getRobotMode() != ROBOT_MODE_RUNNING or r.getSafetyMode() != SAFETY_MODE_NORMAL:
+                    raise SafetyFaultError(
+                        f"{name} UR5e: robot mode {r.getRobotMode()}, safety mode {r.getSafetyMode()}; "
+                        "needs RUNNING (7) and NORMAL (1)"
+                    )
+            self._control = rtde_control.RTDEControlInterface(self.leader_ip, s.frequency_hz)
+            self.sensor.start()
+            self.sensor.tare()  # refuses while the handle is being touched
+            target = list(self._follower.getActualTCPPose())
+            if not self._control.moveL(target, s.approach_speed_m_s, s.approach_acceleration_m_s2):
+                raise SafetyFaultError(f"leader UR5e {self.leader_ip}: moveL to the follower's pose was refused")
+            self._control.setWatchdog(10.0)
+        except RuntimeError as exc:
+            self._close()
+            raise ArmConnectionLostError(f"leader {self.leader_ip} / follower {self.follower_ip}: {exc}") from exc
+        except WrenchActError:
+            self._close()
+            raise
+        self._fault = None
+        self._last_cycle_end_s = time.monotonic()
+        self._running.set()
+        self._thread = threading.Thread(target=self._run, name=f"ur_rtde-leader-{self.leader_ip}", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        s, c, follower = self.settings, self._control, self._follower
+        period_s = 1.0 / s.frequency_hz
+        while self._running.is_set():
+            start_s = time.monotonic()
+            problem = None
+            if not (follower.isConnected() and self._receive.isConnected() and c.isConnected()):
+                problem = ArmConnectionLostError("lost the RTDE connection to the leader or the follower")
+            elif follower.isProtectiveStopped() or follower.isEmergencyStopped():
+                problem = SafetyFaultError("the follower stopped (protective or emergency stop)")
+            elif self._receive.isProtectiveStopped() or self._receive.isEmergencyStopped():
+                problem = SafetyFaultError("the leader stopped (protective or emergency stop)")
+            elif start_s - self._last_cycle_end_s > s.max_cycle_gap_s + period_s:
+                problem = SafetyFaultError(
+                    f"host loop overran its deadline ({(start_s - self._last_cycle_end_s) * 1e3:.0f} ms)"
+                )
+            if problem is None and follower.getRuntimeState() != RUNTIME_PLAYING:
+                # The follower left force mode (its driver stopped): nothing to mirror any more.
+                logger.info("leader UR5e %s: the follower's program stopped; the leader stops mirroring", self.leader_ip)
+                self._running.clear()
+                self._stop_controller()
+                return
+            if problem is None:
+                target = list(follower.getActualTCPPose())
+                if not c.servoL(target, 0.5, 0.5, period_s, s.servo_lookahead_s, s.servo_gain):
+                    problem = SafetyFaultError("the leader controller refused servoL")
+            if problem is not None:
+                self._fault = type(problem)(f"leader UR5e {self.leader_ip}: {problem}; mirroring stopped")
+                logger.error("%s", self._fault)
+                self._running.clear()
+                self._stop_controller()
+                return
+            self._last_cycle_end_s = time.monotonic()
+            remaining_s = start_s + period_s - self._last_cycle_end_s
+            if remaining_s > 0.0:
+                time.sleep(remaining_s)
+
+    def _require(self) -> None:
+        if self._control is None:
+            raise ArmNotConnectedError(f"the leader UR5e at {self.leader_ip} is not connected")
+        if self._fault is not None:
+            raise self._fault
+
+    def read_follower_state(self) -> ArmState:
+        """The follower's state as the leader reads it from the follower controller."""
+        self._require()
+        r = self._follower
+        return ArmState(
+            time_s=float(r.getTimestamp()),
+            tcp_pose=np.asarray(r.getActualTCPPose(), dtype=float),
+            tcp_twist=np.asarray(r.getActualTCPSpeed(), dtype=float),
+            tcp_wrench=-np.asarray(r.getActualTCPForce(), dtype=float),
+            gripper_pos=0.0,
+        )
+
+    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
+        """The driver thread mirrors the follower at 500 Hz by itself; this only surfaces its faults."""
+        self._require()
+
+    def read_state(self) -> ArmState:
+        """Leader state; `tcp_wrench` is the operator's handle wrench as a follower action (see module doc)."""
+        self._require()
+        sample = self.sensor.latest()  # raises when the sensor stream is stale or reports a fault
+        pose = np.asarray(self._receive.getActualTCPPose(), dtype=float)
+        pose[3:] = unwrap_rotvec(pose[3:], self._rotvec_ref)
+        self._rotvec_ref = pose[3:].copy()
+        bits = int(self._receive.getActualDigitalInputBits())
+        return ArmState(
+            time_s=float(self._receive.getTimestamp()),
+            tcp_pose=pose,
+            tcp_twist=np.asarray(self._receive.getActualTCPSpeed(), dtype=float),
+            tcp_wrench=handle_wrench_to_follower(sample.wrench_sensor, pose, self.settings),
+            gripper_pos=1.0 if bits >> self.settings.gripper_input_bit & 1 else 0.0,
+        )
+
+    def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
+        raise NotImplementedError("the leader is moved by its operator and servoed to the follower")
+
+    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
+        raise NotImplementedError("the leader is servoed to the follower; it takes no pose actions")
+
+    def clear_target(self) -> None:
+        """Nothing is held: the leader only mirrors the follower."""
+
+    def _stop_controller(self) -> None:
+        c = self._control
+        if c is None:
+            return
+        try:
+            if c.isConnected() and c.isProgramRunning():
+                c.servoStop(10.0)
+            if c.isConnected():
+                c.stopScript()
+        except RuntimeError as exc:
+            logger.warning("leader UR5e %s: stop sequence incomplete (%s)", self.leader_ip, exc)
+
+    def stop(self) -> None:
+        """Stop mirroring: servoStop, stopScript."""
+        was_running = self._running.is_set()
+        self._running.clear()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+            self._thread = None
+        if was_running:
+            self._stop_controller()
+
+    def disconnect(self) -> None:
+        self.stop()
+        self._close()
+
+    def _close(self) -> None:
+        self.sensor.stop()
+        for interface in (self._control, self._receive, self._follower):
+            if interface is not None:
+                try:
+                    interface.disconnect()
+                except RuntimeError:
+                    pass
+        self._control = self._receive = self._follower = None
