@@ -64,7 +64,8 @@ class FakeUR:
                 person = PersonSettings(config.follower_host, task=config.twin.task, seed=config.twin.seed)
                 self.person = ScriptedPerson(self.controller, person)
             source = self.person.sensor_wrench if self.person is not None else None
-            servers.append(FakeNetFT(config.host, NETFT_PORT, wrench_source=source))
+            # 500 Hz: the rate the leader driver consumes (an Axia80 streams up to 7.9 kHz; set its RDT rate to match).
+            servers.append(FakeNetFT(config.host, NETFT_PORT, wrench_source=source, rate_hz=500.0))
         self._servers = servers
         self._started: list = []
 

@@ -1,0 +1,122 @@
+"""End to end on the real-arm path: stock `lerobot-record` with `--robot.backend=ur_rtde --teleop.backend=ur_rtde`
+against two `wrench-act-fake-ur` processes (follower and leader with its scripted person), through the unmodified
+ur_rtde wheel, the Net F/T reader, the Robotiq client and the fake's camera server."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.cli import BIN, run_cli
+from tests.fake_ur import dashboard, fake_ur
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+
+pytestmark = pytest.mark.slow
+
+FOLLOWER, LEADER = "127.0.0.41", "127.0.0.42"
+HEIGHT, WIDTH, FPS, EPISODE_S = 48, 64, 50, 4
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "record_fake_pair.json"
+
+
+def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
+    """The shipped fake-pair config, pointed at this test's loopback addresses and image size."""
+    config = json.loads(CONFIG.read_text())
+    robot, teleop, dataset = config["robot"], config["teleop"], config["dataset"]
+    robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
+    for camera in robot["cameras"].values():
+        camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
+    teleop.update(leader_ip=LEADER, follower_ip=FOLLOWER)
+    dataset.update(
+        repo_id=repo_id, root=str(tmp / repo_id.split("/")[1]), fps=FPS, episode_time_s=EPISODE_S,
+        reset_time_s=0.5, num_episodes=num_episodes, push_to_hub=False,
+    )
+    path = tmp / f"{repo_id.split('/')[1]}.json"
+    path.write_text(json.dumps(config))
+    return path
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory: pytest.TempPathFactory):
+    tmp = tmp_path_factory.mktemp("fake_pair")
+    with fake_ur(FOLLOWER, tmp / "follower.log", "--camera-height", str(HEIGHT), "--camera-width", str(WIDTH)):
+        with fake_ur(LEADER, tmp / "leader.log", "--role", "leader", "--follower-host", FOLLOWER):
+            yield tmp
+
+
+@pytest.fixture(scope="module")
+def recording(pair: Path) -> dict:
+    config = _config(pair, "local/fake_pair", num_episodes=2)
+    proc = run_cli("lerobot-record", f"--config_path={config}", "--dataset.rgb_encoder.vcodec=h264", timeout_s=300)
+    return {"proc": proc, "root": pair / "fake_pair"}
+
+
+def test_record_through_two_fake_controllers_exits_cleanly(recording: dict) -> None:
+    proc = recording["proc"]
+    assert proc.returncode == 0, proc.stdout[-4000:]
+    assert "Traceback" not in proc.stdout, proc.stdout[-4000:]
+
+
+def test_fake_pair_dataset_has_the_twin_backends_schema(recording: dict) -> None:
+    from lerobot.datasets import LeRobotDataset
+
+    ds = LeRobotDataset("local/fake_pair", root=recording["root"])
+    features = ds.meta.features
+    assert features["observation.state"]["names"] == list(STATE_NAMES)
+    assert features["action"]["names"] == list(WRENCH_ACTION_NAMES)
+    for name in CAMERA_NAMES:
+        assert tuple(features[f"observation.images.{name}"]["shape"]) == (HEIGHT, WIDTH, 3)
+    assert ds.meta.total_episodes == 2
+    frame = ds[ds.num_frames - 1]
+    assert frame["observation.images.top"].shape == (3, HEIGHT, WIDTH)
+
+
+def test_fake_pair_actions_are_the_persons_pushes_and_the_follower_feels_them(recording: dict) -> None:
+    from lerobot.datasets import LeRobotDataset
+
+    ds = LeRobotDataset("local/fake_pair", root=recording["root"])
+    actions = np.stack([ds.hf_dataset[i]["action"].numpy() for i in range(ds.num_frames)])
+    states = np.stack([ds.hf_dataset[i]["observation.state"].numpy() for i in range(ds.num_frames)])
+    fz = WRENCH_ACTION_NAMES.index("wrench.fz")
+    # The scripted person pushes the peg down through the leader's handle: the recorded action is that push.
+    assert actions[:, fz].min() < -2.0, f"no downward push recorded (min fz {actions[:, fz].min():.2f} N)"
+    z = STATE_NAMES.index("ee.z")
+    assert np.ptp(states[:, z]) > 0.01, "the follower did not move under the recorded wrenches"
+
+
+def test_record_keeps_saved_episodes_when_the_follower_protective_stops(pair: Path) -> None:
+    """A protective stop in the second episode: lerobot-record stops with our error naming it, force mode is off,
+    and the episode saved before the fault is intact on disk."""
+    import os
+    import subprocess
+    import time
+
+    from lerobot.datasets import LeRobotDataset
+
+    config = _config(pair, "local/fake_pair_fault", num_episodes=3)
+    log_path = pair / "record_fault.log"
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    command = [str(BIN / "lerobot-record"), f"--config_path={config}", "--dataset.rgb_encoder.vcodec=h264"]
+    with log_path.open("w") as log:
+        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+        try:
+            deadline = time.monotonic() + 120
+            while "Recording episode 1" not in log_path.read_text():
+                assert proc.poll() is None, log_path.read_text()[-3000:]
+                assert time.monotonic() < deadline, "the second episode never started"
+                time.sleep(0.1)
+            time.sleep(1.0)
+            assert dashboard(FOLLOWER, "fake protective_stop").startswith("fake:")
+            returncode = proc.wait(timeout=120)
+            status = dashboard(FOLLOWER, "fake status")  # before the stops are cleared below
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            dashboard(FOLLOWER, "fake clear_stops")
+    output = log_path.read_text()
+    assert returncode != 0
+    assert "protective stop" in output, output[-3000:]
+    assert "motion idle" in status or "motion stopping" in status, f"force mode still on after the fault: {status}"
+    ds = LeRobotDataset("local/fake_pair_fault", root=pair / "fake_pair_fault")
+    assert ds.meta.total_episodes == 1, "the episode recorded before the fault was lost"
+    ds[ds.num_frames - 1]  # its last frame decodes
