@@ -231,6 +231,12 @@ class UrRtdeFollowerArm:
             return "the control script stopped (controller watchdog, or a program stop)"
         return None
 
+    def _link_intact(self) -> bool:
+        """Both interfaces connected and the control script running (a slow call was the host's, not the link's;
+        a reconnect that re-uploaded the script also looks intact, and the fault stops it just the same)."""
+        c, r = self._control, self._receive
+        return r.isConnected() and c.isConnected() and c.isProgramRunning()
+
     def _diagnose(self, problem: str) -> str:
         """Name the cause: the two interfaces' streams of one controller cycle arrive a moment apart, so a stopped
         script may show before the safety bits that explain it. Wait up to 5 stream periods for them."""
@@ -293,11 +299,17 @@ class UrRtdeFollowerArm:
             ok = c.forceMode(BASE_FRAME, ALL_COMPLIANT, wrench.tolist(), FRAME_TYPE_NOT_TRANSFORMED, self._limits)
             blocked_s = time.monotonic() - sent_s
             if blocked_s > self.settings.max_cycle_gap_s:
-                # ur_rtde reconnects inside a call whose write failed: the link dropped under this cycle.
-                self._fail(ArmConnectionLostError(
-                    f"UR5e {self.robot_ip}: lost the RTDE connection (forceMode blocked {blocked_s * 1e3:.0f} ms "
-                    "while ur_rtde reconnected); force mode stopped"
-                ))
+                if self._link_intact():
+                    error: WrenchActError = SafetyFaultError(
+                        f"UR5e {self.robot_ip}: host loop overran its deadline (forceMode returned after "
+                        f"{blocked_s * 1e3:.0f} ms, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); force mode stopped"
+                    )
+                else:  # ur_rtde reconnects inside a call whose write failed: the link dropped under this cycle
+                    error = ArmConnectionLostError(
+                        f"UR5e {self.robot_ip}: lost the RTDE connection (forceMode blocked {blocked_s * 1e3:.0f} ms "
+                        "while ur_rtde reconnected); force mode stopped"
+                    )
+                self._fail(error)
                 return
             if not ok:
                 cause = self._diagnose("the controller refused forceMode (script not running)")

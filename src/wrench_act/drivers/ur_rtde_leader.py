@@ -5,6 +5,10 @@ Connect: check both controllers, tare the handle sensor (only while nobody touch
 leader to the follower's TCP pose, read straight from the follower controller (`follower_ip`). The thread stops
 servoing when the follower stops (protective or emergency stop, link lost): the leader never chases a frozen arm.
 
+ur_rtde's constructors and `disconnect()` hold the GIL (disconnect sleeps 500 ms), stalling every other Python
+thread, the follower's 500 Hz driver included: connect the leader before the follower, and disconnect the follower
+first, as lerobot-record and lerobot-teleoperate do.
+
 The action (`read_state().tcp_wrench`) is the operator's wrench on the handle, mapped into the follower's base
 frame at the TCP: sensor frame -> leader TCP frame (handle geometry from the config) -> leader base frame (the
 leader's TCP rotation) -> follower base frame (`leader_to_follower_rotvec`), torque moved from the sensor origin to
@@ -152,6 +156,7 @@ class UrRtdeLeaderArm:
     def _run(self) -> None:
         s, c, follower = self.settings, self._control, self._follower
         period_s = 1.0 / s.frequency_hz
+        follower_was_playing = False  # the teleoperator connects first: the follower enters force mode later
         while self._running.is_set():
             start_s = time.monotonic()
             problem = None
@@ -165,12 +170,14 @@ class UrRtdeLeaderArm:
                 problem = SafetyFaultError(
                     f"host loop overran its deadline ({(start_s - self._last_cycle_end_s) * 1e3:.0f} ms)"
                 )
-            if problem is None and follower.getRuntimeState() != RUNTIME_PLAYING:
+            follower_playing = follower.getRuntimeState() == RUNTIME_PLAYING
+            if problem is None and follower_was_playing and not follower_playing:
                 # The follower left force mode (its driver stopped): nothing to mirror any more.
                 logger.info("leader UR5e %s: the follower's program stopped; the leader stops mirroring", self.leader_ip)
                 self._running.clear()
                 self._stop_controller()
                 return
+            follower_was_playing = follower_was_playing or follower_playing
             if problem is None:
                 target = list(follower.getActualTCPPose())
                 if not c.servoL(target, 0.5, 0.5, period_s, s.servo_lookahead_s, s.servo_gain):

@@ -48,6 +48,8 @@ class DashboardServer:
     ) -> None:
         self.controller, self.host, self.port = controller, host, port
         self.on_drop_connections = on_drop_connections
+        # More `fake <name> ...` commands, registered by the fake robot for its peripherals: name -> handler(args).
+        self.fake_commands: dict[str, Callable[[list[str]], str]] = {}
         self.commands: list[str] = []  # every command received, for tests and the log
         self._stopping = threading.Event()
         self._listener: socket.socket | None = None
@@ -168,6 +170,8 @@ class DashboardServer:
         if words == ["drop_connections"] and self.on_drop_connections is not None:
             self.on_drop_connections()
             return "fake: RTDE connections dropped"
+        if words and words[0] in self.fake_commands:
+            return self.fake_commands[words[0]](words[1:])
         if words == ["last_event"]:
             return f"fake: {c.events[-1] if c.events else 'none'}"
         if words == ["status"]:

@@ -41,6 +41,19 @@ class PersonSettings:
     gripper_input_bit: int = 16
 
 
+def hand_wrench_to_sensor(leader: FakeURController, hand_wrench: np.ndarray) -> np.ndarray:
+    """A hand wrench (6,) (base frame at the leader TCP; N, Nm) as the leader's handle sensor reads it: the load on
+    the sensor, in the sensor frame, about the sensor origin (the twin's `ft_sensor` site)."""
+    with leader.lock:
+        twin = leader.twin
+        twin.forward()
+        p_sensor, r_sensor = twin.ft_sensor_pose()
+        p_tcp = twin.tcp_pose_matrix()[0].copy()
+    force, torque_tcp = hand_wrench[:3], hand_wrench[3:]
+    torque_sensor = torque_tcp + cross3(p_tcp - p_sensor, force)
+    return np.concatenate([r_sensor.T @ force, r_sensor.T @ torque_sensor])
+
+
 class ScriptedPerson:
     """Drives one leader fake's handle sensor and gripper button from the follower fake's scene."""
 
@@ -129,16 +142,7 @@ class ScriptedPerson:
         self._maybe_reset_scene(state)
 
     def _to_sensor(self, hand_wrench: np.ndarray) -> np.ndarray:
-        """Base frame at the leader TCP -> the handle sensor's reading: sensor frame, about the sensor origin."""
-        with self.leader.lock:
-            twin = self.leader.twin
-            twin.forward()
-            p_sensor, r_sensor = twin.ft_sensor_pose()
-            p_tcp, _ = twin.tcp_pose_matrix()
-            p_tcp = p_tcp.copy()
-        force, torque_tcp = hand_wrench[:3], hand_wrench[3:]
-        torque_sensor = torque_tcp + cross3(p_tcp - p_sensor, force)
-        return np.concatenate([r_sensor.T @ force, r_sensor.T @ torque_sensor])
+        return hand_wrench_to_sensor(self.leader, hand_wrench)
 
     def _press_gripper_button(self, pressed: bool) -> None:
         bit = 1 << self.settings.gripper_input_bit

@@ -3,11 +3,13 @@
 import logging
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from wrench_act.fake_ur.camera_server import CAMERA_PORT, FakeCameraServer
 from wrench_act.fake_ur.controller import FakeURController, FakeURSettings
 from wrench_act.fake_ur.dashboard import DashboardServer
 from wrench_act.fake_ur.netft_server import FakeNetFT
-from wrench_act.fake_ur.person import PersonSettings, ScriptedPerson
+from wrench_act.fake_ur.person import PersonSettings, ScriptedPerson, hand_wrench_to_sensor
 from wrench_act.fake_ur.robotiq_server import FakeRobotiq
 from wrench_act.fake_ur.rtde_server import RTDEServer
 from wrench_act.fake_ur.script_port import ScriptPort
@@ -54,6 +56,7 @@ class FakeUR:
         servers = [self.rtde, self.dashboard, self.script_port, self.robotiq]
         self.cameras: FakeCameraServer | None = None
         self.person: ScriptedPerson | None = None
+        self._pushed = np.zeros(6)  # `fake push`: a known hand wrench on a leader's handle (base frame, N, Nm)
         if config.role == "follower":
             self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
             servers.append(self.cameras)
@@ -63,11 +66,40 @@ class FakeUR:
             if config.follower_host is not None:
                 person = PersonSettings(config.follower_host, task=config.twin.task, seed=config.twin.seed)
                 self.person = ScriptedPerson(self.controller, person)
-            source = self.person.sensor_wrench if self.person is not None else None
+            source = self.person.sensor_wrench if self.person is not None else self._pushed_sensor_wrench
             # 500 Hz: the rate the leader driver consumes (an Axia80 streams up to 7.9 kHz; set its RDT rate to match).
-            servers.append(FakeNetFT(config.host, NETFT_PORT, wrench_source=source, rate_hz=500.0))
+            self.netft = FakeNetFT(config.host, NETFT_PORT, wrench_source=source, rate_hz=500.0)
+            servers.append(self.netft)
+            self.dashboard.fake_commands.update(
+                push=self._push, netft_pause=self._netft_pause, netft_resume=self._netft_resume,
+                netft_status=self._netft_status,
+            )
         self._servers = servers
         self._started: list = []
+        self.dashboard.fake_commands["bad_packages"] = lambda _: "fake: " + (" | ".join(self.rtde.bad_packages) or "none")
+
+    # ----------------------------------------------------------------- leader handle: fault injection, known pushes
+    def _push(self, args: list[str]) -> str:
+        """`fake push fx fy fz tx ty tz`: a hand on the handle applying this wrench (N, Nm, base frame at the TCP)."""
+        if len(args) != 6:
+            return "could not understand: 'fake push' needs fx fy fz tx ty tz"
+        self._pushed = np.array([float(v) for v in args])
+        return f"fake: pushing {self._pushed.tolist()}"
+
+    def _pushed_sensor_wrench(self) -> np.ndarray:
+        return hand_wrench_to_sensor(self.controller, self._pushed)
+
+    def _netft_pause(self, _: list[str]) -> str:
+        self.netft.pause_stream()
+        return "fake: Net F/T stream paused"
+
+    def _netft_resume(self, _: list[str]) -> str:
+        self.netft.resume_stream()
+        return "fake: Net F/T stream resumed"
+
+    def _netft_status(self, args: list[str]) -> str:
+        self.netft.set_status(int(args[0], 0) if args else 0)
+        return f"fake: Net F/T status {args[0] if args else '0'}"
 
     def _set_gripper(self, pos: float) -> None:
         with self.controller.lock:
