@@ -151,3 +151,12 @@ def make_leader_backend(
     from wrench_act.sim.leader_arm import TwinLeaderArm
 
     return TwinLeaderArm(task, twin_id=twin_id, seed=seed)
+
+
+def make_vr_controller_backend(backend: str, task: str, twin_id: str, seed: int):
+    """The VR pose source: the twin's scripted person pointing a controller (a headset backend is issue 13's)."""
+    if backend != "twin":
+        raise ValueError(f"ur5e_vr_pose backend {backend!r} is not available; available: ['twin']")
+    from wrench_act.sim.vr_controller import TwinVRController
+
+    return TwinVRController(task, twin_id=twin_id, seed=seed)

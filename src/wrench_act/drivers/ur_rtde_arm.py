@@ -67,6 +67,9 @@ class UrRtdeSettings:
     # Pace the loop with ur_rtde's waitPeriod (sleep, then busy-wait the last part: precise, but it keeps a core
     # busy) or with a plain sleep (for machines with few cores, where the busy-wait starves the other threads).
     busy_wait_pacing: bool = True
+    # Diagnostics: write the driver loop's cycle timing (period median, p99, max, missed cycles) here as JSON when
+    # the arm disconnects (benchmarks/bench_driver_loop.py). None: nothing is recorded.
+    timing_log_path: str | None = None
     # Time to wait for the arm to come to rest after forceModeStop before the script is stopped (s).
     stop_timeout_s: float = 2.0
 
@@ -120,7 +123,7 @@ class UrRtdeFollowerArm:
         self._gripper_command = 0.0
         self._last_cycle_end_s = 0.0  # monotonic time the driver loop last completed a cycle (s)
         self.cycle_starts_s: list[float] = []  # monotonic start of each driver cycle, for the timing benchmark
-        self.record_cycles = False
+        self.record_cycles = settings.timing_log_path is not None
 
     # --------------------------------------------------------------------------------------------- connect
     @property
@@ -423,6 +426,8 @@ class UrRtdeFollowerArm:
             if self.gripper is not None:
                 self.gripper.close()
             self._close_interfaces()
+            if self.settings.timing_log_path is not None:
+                write_cycle_timing(self.cycle_starts_s, 1.0 / self.settings.frequency_hz, self.settings.timing_log_path)
 
     def _close_interfaces(self) -> None:
         for interface in (self._control, self._receive):
@@ -432,3 +437,28 @@ class UrRtdeFollowerArm:
                 except RuntimeError:
                     pass
         self._control = self._receive = None
+
+
+def cycle_timing(starts_s: list[float], period_s: float) -> dict[str, float]:
+    """Period statistics of a loop from its cycle start times (s): median, p99, max (ms) and missed cycles."""
+    gaps = np.diff(np.asarray(starts_s, dtype=float))
+    if gaps.size == 0:
+        return {"cycles": len(starts_s)}
+    missed = np.maximum(np.round(gaps / period_s) - 1.0, 0.0)
+    return {
+        "cycles": len(starts_s),
+        "duration_s": float(starts_s[-1] - starts_s[0]),
+        "period_median_ms": float(np.median(gaps) * 1e3),
+        "period_p99_ms": float(np.percentile(gaps, 99) * 1e3),
+        "period_max_ms": float(gaps.max() * 1e3),
+        "missed_cycles": int(missed.sum()),
+        "missed_fraction": float(missed.sum() / (missed.sum() + gaps.size)),
+        "gaps_over_20ms": int((gaps > 0.02).sum()),
+    }
+
+
+def write_cycle_timing(starts_s: list[float], period_s: float, path: str) -> None:
+    import json
+
+    with open(path, "w") as f:
+        json.dump(cycle_timing(starts_s, period_s), f, indent=2)

@@ -29,12 +29,36 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode's scene")
     p.add_argument("--camera-height", type=int, default=240, help="camera images (pixels)")
     p.add_argument("--camera-width", type=int, default=320)
+    p.add_argument(
+        "--send",
+        metavar="COMMAND",
+        default=None,
+        help="do not serve: send one dashboard command (e.g. 'fake protective_stop') to the fake on --host, print the reply",
+    )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     return p.parse_args(argv)
 
 
+def send(host: str, command: str, timeout_s: float = 2.5) -> str:
+    """One dashboard command to the controller on `host` (port 29999); its one-line reply."""
+    import socket
+
+    with socket.create_connection((host, 29999), timeout=timeout_s) as sock:
+        stream = sock.makefile("rw", newline="\n")
+        stream.readline()  # banner
+        stream.write(command + "\n")
+        stream.flush()
+        return stream.readline().strip()
+
+
 def main(argv: list[str] | None = None) -> None:
     a = parse_args(argv)
+    if a.send is not None:
+        try:
+            print(send(a.host, a.send))
+        except OSError as exc:
+            raise SystemExit(f"wrench-act-fake-ur: no dashboard on {a.host}:29999 ({exc})") from None
+        return
     logging.basicConfig(level=a.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     twin = TwinConfig(task=a.task, seed=a.seed, image_height=a.camera_height, image_width=a.camera_width)
     try:

@@ -6,8 +6,8 @@ from typing import Any
 from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
+from wrench_act.backends import make_vr_controller_backend
 from wrench_act.features import GRIPPER_NAME, POSE_NAMES, action_features
-from wrench_act.sim.vr_controller import TwinVRController
 from wrench_act.teleop.ur5e_vr_pose.config_ur5e_vr_pose import UR5eVRPoseConfig
 
 
@@ -18,7 +18,7 @@ class UR5eVRPose(Teleoperator):
     def __init__(self, config: UR5eVRPoseConfig) -> None:
         super().__init__(config)
         self.config = config
-        self.controller: TwinVRController | None = None
+        self.controller = None  # a pose source with connect(), read_target() and disconnect()
 
     @cached_property
     def action_features(self) -> dict[str, type]:
@@ -40,7 +40,7 @@ class UR5eVRPose(Teleoperator):
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
         c = self.config
-        self.controller = TwinVRController(c.task, twin_id=c.twin_id, seed=c.seed)
+        self.controller = make_vr_controller_backend(c.backend, c.task, c.twin_id, c.seed)
         self.controller.connect()
 
     def calibrate(self) -> None:
