@@ -143,7 +143,11 @@ class FakeURController:
             with self.lock:
                 self.cycle()
             for publish in list(self._publishers):
-                publish()
+                try:
+                    publish()
+                except Exception:  # noqa: BLE001 - one bad stream must never stop the controller's cycle
+                    logger.exception("fake UR: a publisher failed; the controller keeps cycling")
+                    self.remove_publisher(publish)
             next_s += dt
 
     def cycle(self) -> None:
@@ -470,6 +474,17 @@ class FakeURController:
             "actual_current_as_torque": zeros6,
             "elbow_position": [0.0, 0.0, 0.0],
             "elbow_velocity": [0.0, 0.0, 0.0],
+            "tool_analog_input0": 0.0,
+            "tool_analog_input1": 0.0,
+            "tool_output_current": 0.0,
+            "tool_temperature": 30.0,
+            "analog_io_types": 0,
+            "io_current": 0.0,
+            "tool_mode": 0,
+            "tool_analog_input_types": 0,
+            "tool_output_voltage": 0,
+            "output_bit_registers0_to_31": 0,
+            "output_bit_registers32_to_63": 0,
         }
         for i in range(REGISTER_COUNT):
             values[f"output_int_register_{i}"] = self.output_int[i]

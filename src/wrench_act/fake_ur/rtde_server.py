@@ -52,7 +52,13 @@ class _Connection:
         self._cycle += 1
         if self._cycle % self.decimation:
             return
-        package = rtde.frame(rtde.DATA_PACKAGE, bytes([self.output.recipe_id]) + self.output.pack(self.server.values()))
+        try:
+            body = self.output.pack(self.server.values())
+        except (KeyError, TypeError, struct.error) as exc:
+            logger.error("RTDE %s: cannot pack output %s (%r); closing this connection", self.peer, self.output.names, exc)
+            self.close()
+            return
+        package = rtde.frame(rtde.DATA_PACKAGE, bytes([self.output.recipe_id]) + body)
         if not self._send_lock.acquire(blocking=False):
             return
         try:
@@ -156,6 +162,9 @@ class _Connection:
         if "NOT_FOUND" in types or "IN_USE" in types or not names:
             bad = [f"{n}:{t}" for n, t in zip(names, types, strict=True) if t in ("NOT_FOUND", "IN_USE")]
             logger.warning("RTDE %s: input recipe refused: %s", self.peer, bad)
+            used = {n for recipe in self.inputs.values() for n in recipe.names}
+            self.server.unclaim([n for n, t in zip(names, types, strict=True) if t not in ("NOT_FOUND", "IN_USE")
+                                 and n not in used], self)
             self.send(rtde.frame(rtde.SETUP_INPUTS, rtde.setup_reply(0, types)))
             return
         recipe_id = len(self.inputs) + 1
@@ -236,6 +245,13 @@ class RTDEServer:
         with self._lock:
             owner = self._input_owner.setdefault(name, conn)
             return owner is conn
+
+    def unclaim(self, names: list[str], conn: _Connection) -> None:
+        """Give back inputs a refused recipe claimed."""
+        with self._lock:
+            for name in names:
+                if self._input_owner.get(name) is conn:
+                    del self._input_owner[name]
 
     def release(self, conn: _Connection) -> None:
         with self._lock:
