@@ -17,7 +17,7 @@ import pytest
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
-from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
+from wrench_act.errors import InvalidWrenchError, SafetyFaultError
 
 HOST = "127.0.0.22"
 PERIOD_S = 0.02
@@ -76,7 +76,6 @@ def assert_force_mode_ended() -> None:
     [
         pytest.param("fake protective_stop", SafetyFaultError, "protective stop", id="protective_stop"),
         pytest.param("fake emergency_stop", SafetyFaultError, "emergency stop", id="emergency_stop"),
-        pytest.param("fake drop_connections", ArmConnectionLostError, "connection", id="controller_drops_link"),
     ],
 )
 def test_controller_fault_stops_force_mode_with_a_clear_error(follower, command, error_type, named) -> None:
@@ -87,9 +86,6 @@ def test_controller_fault_stops_force_mode_with_a_clear_error(follower, command,
     assert named in str(error) and HOST in str(error), str(error)
     print(f"{command}: error after {latency_s * 1e3:.1f} ms")
     assert latency_s < DETECTION_BOUND_S, f"the fault surfaced after {latency_s * 1e3:.0f} ms"
-    if error_type is ArmConnectionLostError:
-        # The host cannot reach the controller any more: the controller's own watchdog ends force mode.
-        time.sleep(1.5 / UrRtdeSettings().controller_watchdog_hz)
     assert_force_mode_ended()
     follower.disconnect()  # every exit path: disconnecting a faulted arm is clean
 
@@ -136,3 +132,61 @@ def test_nan_action_is_refused_and_leaves_zero_wrench_plus_damping(follower) -> 
     assert np.linalg.norm(state.tcp_twist[:3]) < 0.002, f"still moving at {state.tcp_twist[:3]} m/s"
     assert np.linalg.norm(state.commanded_wrench) < 0.5, f"commanded {state.commanded_wrench} after a NaN action"
     assert fake_status()["motion"] == "force", "a refused action keeps force mode on, holding zero wrench"
+
+
+DROP_SCRIPT = """
+import json, os, sys, time
+from tests.fake_ur import dashboard
+from wrench_act.cameras import fake_ur_cameras
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+host = sys.argv[1]
+robot = UR5eFollower(UR5eFollowerConfig(backend="ur_rtde", robot_ip=host, camera_height=32, camera_width=32,
+                                        cameras=fake_ur_cameras(host, 32, 32)))
+robot.connect()
+act = dict.fromkeys(robot.action_features, 0.0)
+act["wrench.fx"] = 3.0
+for _ in range(10):
+    robot.send_action(act)
+    time.sleep(0.02)
+dashboard(host, "fake drop_connections")
+start = time.monotonic()
+while time.monotonic() - start < 2.0:
+    try:
+        robot.get_observation()
+    except Exception as exc:
+        print(json.dumps({"type": type(exc).__name__, "message": str(exc), "latency_s": time.monotonic() - start}),
+              flush=True)
+        break
+    time.sleep(0.001)
+os._exit(0)  # ur_rtde 1.6.5's control interface may crash in its own thread after a lost link (see below)
+"""
+
+
+def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_force_mode(fake) -> None:
+    """The controller drops every RTDE connection. Run in a child process: after a lost link, ur_rtde 1.6.5's
+    control interface segfaulted in its own receive thread (`RTDE::isDataAvailable`) in some runs, which would
+    take pytest down. What is pinned: the next call raises a clear lost-link error within the dead-man bound, and
+    force mode on the controller ends (its watchdog, or the stop after ur_rtde's in-call reconnect)."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run(
+        [sys.executable, "-c", DROP_SCRIPT, HOST], capture_output=True, text=True, timeout=60, cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)}, check=False,
+    )
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("{")]
+    assert lines, f"no error reported (rc {proc.returncode}): {proc.stdout[-2000:]} {proc.stderr[-2000:]}"
+    report = json.loads(lines[0])
+    print(f"link drop: {report['type']} after {report['latency_s'] * 1e3:.1f} ms; child rc {proc.returncode}")
+
+    assert report["type"] == "ArmConnectionLostError", report
+    assert "connection" in report["message"] and HOST in report["message"], report
+    assert report["latency_s"] < DETECTION_BOUND_S
+    time.sleep(1.5 / UrRtdeSettings().controller_watchdog_hz)
+    assert_force_mode_ended()

@@ -36,6 +36,8 @@ from wrench_act.spatial import rotvec_to_matrix, unwrap_rotvec
 logger = logging.getLogger(__name__)
 
 ROBOT_MODE_RUNNING, SAFETY_MODE_NORMAL = 7, 1
+# No command is sent once the controller's stream has been silent this many driver periods (see `_run`).
+SILENT_CYCLES_BEFORE_HOLD = 1.5
 FRAME_TYPE_NOT_TRANSFORMED = 2
 BASE_FRAME = [0.0] * 6
 ALL_COMPLIANT = [1] * 6
@@ -96,6 +98,8 @@ def _import_rtde():
 class UrRtdeFollowerArm:
     """The follower UR5e in force mode; every cycle's wrench comes from the command loop's `tick`."""
 
+    _abandoned: list = []  # control interfaces of lost links, never destroyed before the process exits
+
     def __init__(
         self,
         robot_ip: str,
@@ -122,6 +126,8 @@ class UrRtdeFollowerArm:
         self._rotvec_ref: np.ndarray | None = None
         self._gripper_command = 0.0
         self._last_cycle_end_s = 0.0  # monotonic time the driver loop last completed a cycle (s)
+        self._link_lost = False  # a lost link: nothing more may be sent on, or closed in, the control interface
+        self._reconnected = False  # ur_rtde reconnected inside a blocked call
         self.cycle_starts_s: list[float] = []  # monotonic start of each driver cycle, for the timing benchmark
         self.record_cycles = settings.timing_log_path is not None
 
@@ -298,6 +304,13 @@ class UrRtdeFollowerArm:
                 state.commanded_wrench = wrench.copy()
                 state.watchdog_tripped = self.loop.last_report.watchdog_tripped
                 self._state = state
+            if start_s - last_stamp_change_s > SILENT_CYCLES_BEFORE_HOLD * period_s:
+                # The controller has been silent for two cycles: maybe the link is gone. A write on a dead link
+                # makes ur_rtde reconnect inside the call (and 1.6.5 has crashed doing so), so send nothing and
+                # let the controller hold the last command; the stale-stream fault follows if it stays silent.
+                self._last_cycle_end_s = time.monotonic()
+                self._pace(c, t_period, start_s, period_s)
+                continue
             sent_s = time.monotonic()
             ok = c.forceMode(BASE_FRAME, ALL_COMPLIANT, wrench.tolist(), FRAME_TYPE_NOT_TRANSFORMED, self._limits)
             blocked_s = time.monotonic() - sent_s
@@ -308,6 +321,9 @@ class UrRtdeFollowerArm:
                         f"{blocked_s * 1e3:.0f} ms, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); force mode stopped"
                     )
                 else:  # ur_rtde reconnects inside a call whose write failed: the link dropped under this cycle
+                    # If that reconnect succeeded, ur_rtde re-uploaded its script and re-applied this forceMode with
+                    # no watchdog armed: the stop sequence must run on the new connection.
+                    self._reconnected = self._control.isConnected()
                     error = ArmConnectionLostError(
                         f"UR5e {self.robot_ip}: lost the RTDE connection (forceMode blocked {blocked_s * 1e3:.0f} ms "
                         "while ur_rtde reconnected); force mode stopped"
@@ -319,12 +335,15 @@ class UrRtdeFollowerArm:
                 self._fail(SafetyFaultError(f"UR5e {self.robot_ip}: {cause}; force mode stopped"))
                 return
             self._last_cycle_end_s = time.monotonic()
-            if self.settings.busy_wait_pacing:
-                c.waitPeriod(t_period)
-            else:
-                remaining_s = start_s + period_s - time.monotonic()
-                if remaining_s > 0.0:
-                    time.sleep(remaining_s)
+            self._pace(c, t_period, start_s, period_s)
+
+    def _pace(self, c, t_period, start_s: float, period_s: float) -> None:
+        if self.settings.busy_wait_pacing:
+            c.waitPeriod(t_period)
+        else:
+            remaining_s = start_s + period_s - time.monotonic()
+            if remaining_s > 0.0:
+                time.sleep(remaining_s)
 
     def _fail(self, error: WrenchActError) -> None:
         """Latch the fault, then the stop sequence (from the driver thread)."""
@@ -333,18 +352,27 @@ class UrRtdeFollowerArm:
             self._fault = error
             self.loop.clear()
         self._running.clear()
+        if isinstance(error, ArmConnectionLostError) and not self._reconnected:
+            # Nothing more is sent on a lost link: ur_rtde 1.6.5 reconnects inside a failing call and its control
+            # interface crashed (a race in RTDE::isDataAvailable with its own receive thread) when disconnected or
+            # written to meanwhile. The controller's watchdog ends force mode.
+            self._link_lost = True
+            return
         self._stop_controller()
 
     def _stop_controller(self) -> None:
-        """forceModeStop (ends force mode, stopl) and stopScript, as far as the link allows."""
+        """forceModeStop (ends force mode, stopl) and stopScript while the control link is up. ur_rtde reconnects
+        inside a call whose write failed and re-uploads its script, which then re-applies the last forceMode with
+        no watchdog armed: after a lost link that reconnected, this stop is what ends force mode."""
         c = self._control
         if c is None:
             return
         try:
-            if c.isConnected() and c.isProgramRunning():
+            if not c.isConnected():
+                return  # the link is gone: the controller's watchdog ends force mode
+            if c.isProgramRunning():
                 c.forceModeStop()
-            if c.isConnected():
-                c.stopScript()
+            c.stopScript()
         except RuntimeError as exc:
             logger.warning("UR5e %s: stop sequence incomplete (%s); the controller watchdog ends force mode",
                            self.robot_ip, exc)
@@ -430,13 +458,18 @@ class UrRtdeFollowerArm:
                 write_cycle_timing(self.cycle_starts_s, 1.0 / self.settings.frequency_hz, self.settings.timing_log_path)
 
     def _close_interfaces(self) -> None:
-        for interface in (self._control, self._receive):
+        interfaces = (self._receive,) if self._link_lost else (self._control, self._receive)
+        if self._link_lost:
+            logger.warning("UR5e %s: the control interface is left open after the lost link (see _fail)", self.robot_ip)
+            self._abandoned.append(self._control)  # kept alive: its destructor would race like disconnect()
+        for interface in interfaces:
             if interface is not None:
                 try:
                     interface.disconnect()
                 except RuntimeError:
                     pass
         self._control = self._receive = None
+        self._link_lost = self._reconnected = False
 
 
 def cycle_timing(starts_s: list[float], period_s: float) -> dict[str, float]:

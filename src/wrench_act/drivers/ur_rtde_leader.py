@@ -26,7 +26,12 @@ import numpy as np
 
 from wrench_act.arm.interface import ArmState
 from wrench_act.drivers.netft import NetFTConfig, NetFTReader
-from wrench_act.drivers.ur_rtde_arm import ROBOT_MODE_RUNNING, SAFETY_MODE_NORMAL, _import_rtde
+from wrench_act.drivers.ur_rtde_arm import (
+    ROBOT_MODE_RUNNING,
+    SAFETY_MODE_NORMAL,
+    SILENT_CYCLES_BEFORE_HOLD,
+    _import_rtde,
+)
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, SafetyFaultError, WrenchActError
 from wrench_act.spatial import cross3, rotvec_to_matrix, unwrap_rotvec
 
@@ -157,6 +162,7 @@ class UrRtdeLeaderArm:
         s, c, follower = self.settings, self._control, self._follower
         period_s = 1.0 / s.frequency_hz
         follower_was_playing = False  # the teleoperator connects first: the follower enters force mode later
+        last_stamp, last_stamp_change_s = None, time.monotonic()
         while self._running.is_set():
             start_s = time.monotonic()
             problem = None
@@ -178,7 +184,13 @@ class UrRtdeLeaderArm:
                 self._stop_controller()
                 return
             follower_was_playing = follower_was_playing or follower_playing
-            if problem is None:
+            stamp = self._receive.getTimestamp()
+            if stamp != last_stamp:
+                last_stamp, last_stamp_change_s = stamp, start_s
+            elif start_s - last_stamp_change_s > s.max_cycle_gap_s:
+                problem = ArmConnectionLostError("the leader controller's stream is stale")
+            silent = start_s - last_stamp_change_s > SILENT_CYCLES_BEFORE_HOLD * period_s
+            if problem is None and not silent:  # never write to a controller that went silent (see the follower)
                 target = list(follower.getActualTCPPose())
                 if not c.servoL(target, 0.5, 0.5, period_s, s.servo_lookahead_s, s.servo_gain):
                     problem = SafetyFaultError("the leader controller refused servoL")
@@ -241,14 +253,16 @@ class UrRtdeLeaderArm:
         """Nothing is held: the leader only mirrors the follower."""
 
     def _stop_controller(self) -> None:
-        c = self._control
-        if c is None:
+        """servoStop and stopScript if the link is up (with it gone ur_rtde would reconnect inside the call)."""
+        c, r = self._control, self._receive
+        if c is None or r is None:
             return
         try:
-            if c.isConnected() and c.isProgramRunning():
+            if not (r.isConnected() and c.isConnected()):
+                return
+            if c.isProgramRunning():
                 c.servoStop(10.0)
-            if c.isConnected():
-                c.stopScript()
+            c.stopScript()
         except RuntimeError as exc:
             logger.warning("leader UR5e %s: stop sequence incomplete (%s)", self.leader_ip, exc)
 
