@@ -107,7 +107,11 @@ def follower(request, make_follower):
         host = request.getfixturevalue("fake_follower")
         assert dashboard(host, f"fake reset {seed}").startswith("fake: scene reset")
         robot = make_follower(
-            backend="ur_rtde", robot_ip=host, ur_rtde=PHYSICS_DRIVER, camera_configs=fake_ur_cameras(host, 32, 32), **fields
+            backend="ur_rtde",
+            robot_ip=host,
+            ur_rtde=PHYSICS_DRIVER,
+            camera_configs=fake_ur_cameras(host, 32, 32),
+            **fields,
         )
         robot.send_action = _Paced(robot.send_action)
         return robot

@@ -21,9 +21,11 @@ from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBil
 FOLLOWER, LEADER = "127.0.0.51", "127.0.0.52"
 PERIOD_S = 0.02
 DEADBAND_N = LeaderSettings().force_deadband_n
-# Three processes with 500 Hz loops share this 2-core VM here: the follower's dead-man limits are loosened so that
-# a scheduling stall never stops it mid-test (the follower's own faults are pinned in test_ur_rtde_faults.py).
+# Three processes with 500 Hz loops share this 2-core VM here (stalls of 110 ms seen): the dead-man limits are
+# loosened so that a scheduling stall never stops an arm mid-test (the follower's own faults are pinned in
+# test_ur_rtde_faults.py; the handle sensor's stall is still detected, at 0.3 s).
 LOOSE_FOLLOWER = UrRtdeSettings(max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0)
+LOOSE_LEADER = LeaderSettings(sensor_stale_after_s=0.3, max_cycle_gap_s=0.5)
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +44,9 @@ def pair(fakes, make_follower):
     dashboard(LEADER, "fake netft_status 0")
     dashboard(LEADER, "fake netft_resume")
     dashboard(FOLLOWER, "fake reset 0")
-    teleop = UR5eBilateralLeader(UR5eBilateralLeaderConfig(backend="ur_rtde", leader_ip=LEADER, follower_ip=FOLLOWER))
+    teleop = UR5eBilateralLeader(
+        UR5eBilateralLeaderConfig(backend="ur_rtde", leader_ip=LEADER, follower_ip=FOLLOWER, leader=LOOSE_LEADER)
+    )
     teleop.connect()
     robot = make_follower(
         backend="ur_rtde", robot_ip=FOLLOWER, ur_rtde=LOOSE_FOLLOWER, camera_configs=fake_ur_cameras(FOLLOWER, 32, 32)
@@ -124,7 +128,7 @@ def test_handle_sensor_fault_is_a_clear_error_and_the_follower_falls_back_to_zer
             teleop.get_action()
             time.sleep(0.005)
     assert LEADER in str(error.value)
-    assert time.monotonic() - start < 2 * LeaderSettings().sensor_stale_after_s + 0.1
+    assert time.monotonic() - start < 2 * LOOSE_LEADER.sensor_stale_after_s + 0.1
 
     # No fresh action reaches the follower: its watchdog replaces the held push with zero wrench plus damping.
     time.sleep(0.3)

@@ -275,10 +275,12 @@ class UrRtdeFollowerArm:
             gap_s = start_s - last_start_s
             last_start_s = start_s
             if gap_s > self.settings.max_cycle_gap_s:
-                self._fail(SafetyFaultError(
-                    f"UR5e {self.robot_ip}: host loop overran its deadline ({gap_s * 1e3:.1f} ms between 500 Hz "
-                    f"cycles, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); force mode stopped"
-                ))
+                self._fail(
+                    SafetyFaultError(
+                        f"UR5e {self.robot_ip}: host loop overran its deadline ({gap_s * 1e3:.1f} ms between 500 Hz "
+                        f"cycles, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); force mode stopped"
+                    )
+                )
                 return
             previous = self._state
             problem = self._check_link(start_s, previous)
@@ -318,7 +320,8 @@ class UrRtdeFollowerArm:
                 if self._link_intact():
                     error: WrenchActError = SafetyFaultError(
                         f"UR5e {self.robot_ip}: host loop overran its deadline (forceMode returned after "
-                        f"{blocked_s * 1e3:.0f} ms, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); force mode stopped"
+                        f"{blocked_s * 1e3:.0f} ms, limit {self.settings.max_cycle_gap_s * 1e3:.0f} ms); "
+                        "force mode stopped"
                     )
                 else:  # ur_rtde reconnects inside a call whose write failed: the link dropped under this cycle
                     # If that reconnect succeeded, ur_rtde re-uploaded its script and re-applied this forceMode with
@@ -374,8 +377,9 @@ class UrRtdeFollowerArm:
                 c.forceModeStop()
             c.stopScript()
         except RuntimeError as exc:
-            logger.warning("UR5e %s: stop sequence incomplete (%s); the controller watchdog ends force mode",
-                           self.robot_ip, exc)
+            logger.warning(
+                "UR5e %s: stop sequence incomplete (%s); the controller watchdog ends force mode", self.robot_ip, exc
+            )
 
     # ----------------------------------------------------------------------------------------- interface
     def _require(self) -> None:

@@ -179,7 +179,9 @@ class UrRtdeLeaderArm:
             follower_playing = follower.getRuntimeState() == RUNTIME_PLAYING
             if problem is None and follower_was_playing and not follower_playing:
                 # The follower left force mode (its driver stopped): nothing to mirror any more.
-                logger.info("leader UR5e %s: the follower's program stopped; the leader stops mirroring", self.leader_ip)
+                logger.info(
+                    "leader UR5e %s: the follower's program stopped; the leader stops mirroring", self.leader_ip
+                )
                 self._running.clear()
                 self._stop_controller()
                 return

@@ -269,7 +269,9 @@ class FakeURController:
         if time.monotonic() - self._last_kick_s > self._watchdog_period_s:
             period_s, self._watchdog_period_s = self._watchdog_period_s, None
             register = self.script.offset if self.script is not None else 0
-            self.stop_program(f"RTDE watchdog: input_int_register_{register} not updated for more than {period_s:.3f} s")
+            self.stop_program(
+                f"RTDE watchdog: input_int_register_{register} not updated for more than {period_s:.3f} s"
+            )
 
     # ----------------------------------------------------------------------------------- command semantics
     def force_mode(self, command: ForceModeCommand) -> None:

@@ -13,7 +13,6 @@ stopped), `fake protective_stop`, `fake emergency_stop`, `fake drop_connections`
 import json
 import logging
 import socket
-import threading
 from collections.abc import Callable
 
 from wrench_act.fake_ur.controller import (
@@ -24,6 +23,7 @@ from wrench_act.fake_ur.controller import (
     SAFETY_MODE_ROBOT_EMERGENCY_STOP,
     FakeURController,
 )
+from wrench_act.fake_ur.tcp_service import TcpService
 
 logger = logging.getLogger(__name__)
 
@@ -36,8 +36,10 @@ _SAFETY_NAMES = {
 }
 
 
-class DashboardServer:
+class DashboardServer(TcpService):
     """Serves the dashboard protocol for one controller; `on_drop_connections` cuts the RTDE links."""
+
+    name = "dashboard"
 
     def __init__(
         self,
@@ -46,43 +48,19 @@ class DashboardServer:
         port: int = 29999,
         on_drop_connections: Callable[[], None] | None = None,
     ) -> None:
-        self.controller, self.host, self.port = controller, host, port
+        super().__init__(host, port)
+        self.controller = controller
         self.on_drop_connections = on_drop_connections
         # More `fake <name> ...` commands, registered by the fake robot for its peripherals: name -> handler(args).
         self.fake_commands: dict[str, Callable[[list[str]], str]] = {}
         self.commands: list[str] = []  # every command received, for tests and the log
-        self._stopping = threading.Event()
-        self._listener: socket.socket | None = None
-        self._threads: list[threading.Thread] = []
 
-    def start(self) -> None:
-        self._listener = socket.create_server((self.host, self.port))
-        self._listener.settimeout(0.2)
-        self._spawn(self._accept, "dashboard-accept")
-
-    def _spawn(self, target: Callable[..., None], name: str, *args: object) -> None:
-        thread = threading.Thread(target=target, args=args, name=name, daemon=True)
-        self._threads.append(thread)
-        thread.start()
-
-    def _accept(self) -> None:
-        assert self._listener is not None
-        while not self._stopping.is_set():
-            try:
-                sock, _ = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                break
-            sock.settimeout(0.2)
-            self._spawn(self._serve, "dashboard-client", sock)
-
-    def _serve(self, sock: socket.socket) -> None:
+    def serve_client(self, sock: socket.socket) -> None:
         buffer = b""
         with sock:
             try:
                 sock.sendall((BANNER + "\n").encode())
-                while not self._stopping.is_set():
+                while not self.stopping:
                     try:
                         chunk = sock.recv(4096)
                     except TimeoutError:
@@ -180,10 +158,3 @@ class DashboardServer:
                 f"safety_mode {c.safety_mode} motion {c.motion_mode} events {len(c.events)}"
             )
         return f"could not understand: 'fake {' '.join(words)}'"
-
-    def close(self) -> None:
-        self._stopping.set()
-        if self._listener is not None:
-            self._listener.close()
-        for thread in self._threads:
-            thread.join(timeout=1.0)

@@ -159,6 +159,10 @@ class ScriptedPerson:
         held = self._success_since_s is not None and now - self._success_since_s >= self.settings.hold_after_success_s
         if held or state["time_s"] >= state["time_limit_s"]:
             seed = self.settings.seed + state["episode"] + 1
-            logger.info("person: episode %d %s; resetting the scene (seed %d)", state["episode"],
-                        "succeeded" if held else "timed out", seed)
+            logger.info(
+                "person: episode %d %s; resetting the scene (seed %d)",
+                state["episode"],
+                "succeeded" if held else "timed out",
+                seed,
+            )
             self._ask(f"fake reset {seed}")

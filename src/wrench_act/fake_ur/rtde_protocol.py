@@ -33,8 +33,46 @@ TYPE_FORMATS = {
     "VECTOR6UINT32": "6I",
 }
 
-_VECTOR6D_OUTPUTS = ["target_q", "target_qd", "target_qdd", "target_current", "target_moment", "actual_q", "actual_qd", "actual_current", "joint_control_output", "actual_TCP_pose", "actual_TCP_speed", "actual_TCP_force", "target_TCP_pose", "target_TCP_speed", "joint_temperatures", "actual_joint_voltage", "ft_raw_wrench", "payload_inertia", "actual_current_as_torque"]
-_DOUBLE_OUTPUTS = ["timestamp", "actual_execution_time", "speed_scaling", "target_speed_fraction", "actual_momentum", "actual_main_voltage", "actual_robot_voltage", "actual_robot_current", "standard_analog_input0", "standard_analog_input1", "standard_analog_output0", "standard_analog_output1", "payload", "tool_analog_input0", "tool_analog_input1", "tool_output_current", "tool_temperature"]
+_VECTOR6D_OUTPUTS = [
+    "target_q",
+    "target_qd",
+    "target_qdd",
+    "target_current",
+    "target_moment",
+    "actual_q",
+    "actual_qd",
+    "actual_current",
+    "joint_control_output",
+    "actual_TCP_pose",
+    "actual_TCP_speed",
+    "actual_TCP_force",
+    "target_TCP_pose",
+    "target_TCP_speed",
+    "joint_temperatures",
+    "actual_joint_voltage",
+    "ft_raw_wrench",
+    "payload_inertia",
+    "actual_current_as_torque",
+]
+_DOUBLE_OUTPUTS = [
+    "timestamp",
+    "actual_execution_time",
+    "speed_scaling",
+    "target_speed_fraction",
+    "actual_momentum",
+    "actual_main_voltage",
+    "actual_robot_voltage",
+    "actual_robot_current",
+    "standard_analog_input0",
+    "standard_analog_input1",
+    "standard_analog_output0",
+    "standard_analog_output1",
+    "payload",
+    "tool_analog_input0",
+    "tool_analog_input1",
+    "tool_output_current",
+    "tool_temperature",
+]
 
 OUTPUT_TYPES: dict[str, str] = {
     **{name: "VECTOR6D" for name in _VECTOR6D_OUTPUTS},

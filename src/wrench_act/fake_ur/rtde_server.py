@@ -16,6 +16,7 @@ import threading
 
 from wrench_act.fake_ur import rtde_protocol as rtde
 from wrench_act.fake_ur.controller import FakeURController
+from wrench_act.fake_ur.tcp_service import TcpService
 
 logger = logging.getLogger(__name__)
 
@@ -36,7 +37,6 @@ class _Connection:
         self._send_lock = threading.Lock()
         self._cycle = 0
         self.closed = False
-        self.thread = threading.Thread(target=self._serve, name=f"rtde-{peer}", daemon=True)
 
     # ---------------------------------------------------------------------------------------------- sending
     def send(self, message: bytes) -> None:
@@ -55,7 +55,9 @@ class _Connection:
         try:
             body = self.output.pack(self.server.values())
         except (KeyError, TypeError, struct.error) as exc:
-            logger.error("RTDE %s: cannot pack output %s (%r); closing this connection", self.peer, self.output.names, exc)
+            logger.error(
+                "RTDE %s: cannot pack output %s (%r); closing this connection", self.peer, self.output.names, exc
+            )
             self.close()
             return
         package = rtde.frame(rtde.DATA_PACKAGE, bytes([self.output.recipe_id]) + body)
@@ -81,7 +83,7 @@ class _Connection:
     def _recv_exact(self, n: int) -> bytes | None:
         data = b""
         while len(data) < n:
-            if self.server.stopping.is_set():
+            if self.server.stopping:
                 return None
             try:
                 chunk = self.sock.recv(n - len(data))
@@ -94,7 +96,7 @@ class _Connection:
             data += chunk
         return data
 
-    def _serve(self) -> None:
+    def serve(self) -> None:
         try:
             while not self.closed:
                 header = self._recv_exact(rtde.HEADER.size)
@@ -163,8 +165,10 @@ class _Connection:
             bad = [f"{n}:{t}" for n, t in zip(names, types, strict=True) if t in ("NOT_FOUND", "IN_USE")]
             logger.warning("RTDE %s: input recipe refused: %s", self.peer, bad)
             used = {n for recipe in self.inputs.values() for n in recipe.names}
-            self.server.unclaim([n for n, t in zip(names, types, strict=True) if t not in ("NOT_FOUND", "IN_USE")
-                                 and n not in used], self)
+            self.server.unclaim(
+                [n for n, t in zip(names, types, strict=True) if t not in ("NOT_FOUND", "IN_USE") and n not in used],
+                self,
+            )
             self.send(rtde.frame(rtde.SETUP_INPUTS, rtde.setup_reply(0, types)))
             return
         recipe_id = len(self.inputs) + 1
@@ -197,44 +201,30 @@ class _Connection:
         self.sock.close()
 
 
-class RTDEServer:
+class RTDEServer(TcpService):
     """Accepts RTDE clients on (host, 30004) and streams the controller's state to them."""
 
+    name = "rtde"
+
     def __init__(self, controller: FakeURController, host: str, port: int = 30004) -> None:
-        self.controller, self.host, self.port = controller, host, port
-        self.stopping = threading.Event()
+        super().__init__(host, port)
+        self.controller = controller
         self._lock = threading.Lock()
         self._connections: list[_Connection] = []
         self._input_owner: dict[str, _Connection] = {}
         self.bad_packages: list[str] = []
-        self._listener: socket.socket | None = None
-        self._thread: threading.Thread | None = None
         controller.add_publisher(self._publish)
 
     def values(self) -> dict[str, object]:
         return self.controller.outputs()
 
-    def start(self) -> None:
-        self._listener = socket.create_server((self.host, self.port), reuse_port=False)
-        self._listener.settimeout(0.2)
-        self._thread = threading.Thread(target=self._accept, name="rtde-accept", daemon=True)
-        self._thread.start()
-
-    def _accept(self) -> None:
-        assert self._listener is not None
-        while not self.stopping.is_set():
-            try:
-                sock, addr = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                break
-            sock.settimeout(0.2)
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            conn = _Connection(self, sock, f"{addr[0]}:{addr[1]}")
-            with self._lock:
-                self._connections.append(conn)
-            conn.thread.start()
+    def serve_client(self, sock: socket.socket) -> None:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        host, port = sock.getpeername()[:2]
+        conn = _Connection(self, sock, f"{host}:{port}")
+        with self._lock:
+            self._connections.append(conn)
+        conn.serve()
 
     def _publish(self) -> None:
         for conn in list(self._connections):
@@ -271,12 +261,7 @@ class RTDEServer:
             conn.close()
 
     def close(self) -> None:
-        self.stopping.set()
+        self._stopping.set()
         self.controller.remove_publisher(self._publish)
-        if self._listener is not None:
-            self._listener.close()
         self.drop_connections()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        for conn in list(self._connections):
-            conn.thread.join(timeout=1.0)
+        super().close()

@@ -9,10 +9,10 @@ not run.
 import logging
 import re
 import socket
-import threading
 import time
 
 from wrench_act.fake_ur.controller import FakeURController
+from wrench_act.fake_ur.tcp_service import TcpService
 
 logger = logging.getLogger(__name__)
 
@@ -24,41 +24,21 @@ RTDE_CONTROL_PROGRAM = "rtde_control"
 QUIET_S = 0.02
 
 
-class ScriptPort:
+class ScriptPort(TcpService):
     """Accepts programs on (host, 30003)."""
 
+    name = "script"
+    client_timeout_s = QUIET_S
+
     def __init__(self, controller: FakeURController, host: str, port: int = 30003) -> None:
-        self.controller, self.host, self.port = controller, host, port
+        super().__init__(host, port)
+        self.controller = controller
         self.programs: list[str] = []  # names of the programs received
-        self._stopping = threading.Event()
-        self._listener: socket.socket | None = None
-        self._threads: list[threading.Thread] = []
 
-    def start(self) -> None:
-        self._listener = socket.create_server((self.host, self.port))
-        self._listener.settimeout(0.2)
-        thread = threading.Thread(target=self._accept, name="script-accept", daemon=True)
-        self._threads.append(thread)
-        thread.start()
-
-    def _accept(self) -> None:
-        assert self._listener is not None
-        while not self._stopping.is_set():
-            try:
-                sock, _ = self._listener.accept()
-            except TimeoutError:
-                continue
-            except OSError:
-                break
-            sock.settimeout(QUIET_S)
-            thread = threading.Thread(target=self._serve, args=(sock,), name="script-client", daemon=True)
-            self._threads.append(thread)
-            thread.start()
-
-    def _serve(self, sock: socket.socket) -> None:
+    def serve_client(self, sock: socket.socket) -> None:
         text, last_data_s = "", time.monotonic()
         with sock:
-            while not self._stopping.is_set():
+            while not self.stopping:
                 try:
                     chunk = sock.recv(65536)
                 except TimeoutError:
@@ -85,10 +65,3 @@ class ScriptPort:
         offset = _INT_OFFSET.search(program)
         self.controller.stop_program("a new program was uploaded")
         self.controller.start_program(int(offset.group(1)) if offset else 0)
-
-    def close(self) -> None:
-        self._stopping.set()
-        if self._listener is not None:
-            self._listener.close()
-        for thread in self._threads:
-            thread.join(timeout=1.0)

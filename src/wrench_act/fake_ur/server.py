@@ -71,12 +71,16 @@ class FakeUR:
             self.netft = FakeNetFT(config.host, NETFT_PORT, wrench_source=source, rate_hz=500.0)
             servers.append(self.netft)
             self.dashboard.fake_commands.update(
-                push=self._push, netft_pause=self._netft_pause, netft_resume=self._netft_resume,
+                push=self._push,
+                netft_pause=self._netft_pause,
+                netft_resume=self._netft_resume,
                 netft_status=self._netft_status,
             )
         self._servers = servers
         self._started: list = []
-        self.dashboard.fake_commands["bad_packages"] = lambda _: "fake: " + (" | ".join(self.rtde.bad_packages) or "none")
+        self.dashboard.fake_commands["bad_packages"] = lambda _: (
+            "fake: " + (" | ".join(self.rtde.bad_packages) or "none")
+        )
 
     # ----------------------------------------------------------------- leader handle: fault injection, known pushes
     def _push(self, args: list[str]) -> str:

@@ -33,7 +33,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "--send",
         metavar="COMMAND",
         default=None,
-        help="do not serve: send one dashboard command (e.g. 'fake protective_stop') to the fake on --host, print the reply",
+        help="do not serve: send one dashboard command (e.g. 'fake protective_stop') to --host, print the reply",
     )
     p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     return p.parse_args(argv)

@@ -59,7 +59,8 @@ class UR5eFollowerConfig(RobotConfig):
 
         if sorted(self.cameras) != sorted(CAMERA_NAMES):
             raise ValueError(
-                f"backend='ur_rtde' needs --robot.cameras with exactly {list(CAMERA_NAMES)}, got {sorted(self.cameras)} "
+                f"backend='ur_rtde' needs --robot.cameras with exactly {list(CAMERA_NAMES)}, "
+                f"got {sorted(self.cameras)} "
                 "(see configs/record_fake_pair.json and configs/record_real_pair.json)"
             )
         for name, cam in self.cameras.items():
