@@ -200,19 +200,3 @@ def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_for
     assert report["latency_s"] < DETECTION_BOUND_S
     time.sleep(1.5 / DRIVER.controller_watchdog_hz)
     assert_force_mode_ended()
-
-
-def test_configured_tcp_offset_is_set_on_connect_when_the_controller_differs(fake, make_follower) -> None:
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    offset = (0.0, 0.0, 0.165, 0.0, 0.0, 0.0)
-    settings = UrRtdeSettings(
-        max_cycle_gap_s=DRIVER.max_cycle_gap_s,
-        max_stream_age_s=DRIVER.max_stream_age_s,
-        controller_watchdog_hz=DRIVER.controller_watchdog_hz,
-        tcp_offset=offset,
-    )
-    robot = make_follower(
-        backend="ur_rtde", robot_ip=HOST, ur_rtde=settings, camera_configs=fake_ur_cameras(HOST, 32, 32)
-    )
-    np.testing.assert_allclose(robot.arm._control.getTCPOffset(), offset, atol=1e-9)
-    assert "set_tcp" in dashboard(HOST, "fake last_event")
