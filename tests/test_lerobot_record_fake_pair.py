@@ -30,7 +30,7 @@ def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
     # Both fakes, the recorder, its encoder and the test share 2 cores here: dead-man limits of 0.5 s keep a
     # scheduling stall from ending a recording (the faults themselves are pinned in test_ur_rtde_*.py).
     robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0}
-    teleop["leader"] = {"sensor_stale_after_s": 0.5, "max_cycle_gap_s": 0.5}
+    teleop["leader"] = {"sensor_stale_after_s": 0.5, "max_cycle_gap_s": 0.5, "controller_watchdog_hz": 2.0}
     dataset.update(
         repo_id=repo_id, root=str(tmp / repo_id.split("/")[1]), fps=FPS, episode_time_s=EPISODE_S,
         reset_time_s=0.5, num_episodes=num_episodes, push_to_hub=False,

@@ -132,7 +132,7 @@ def test_controller_watchdog_stops_force_mode_when_the_host_goes_silent(fake, ma
 def test_nan_action_is_refused_and_leaves_zero_wrench_plus_damping(follower) -> None:
     with pytest.raises(InvalidWrenchError, match="non-finite"):
         follower.send_action(action((float("nan"), 0.0, 0.0, 0.0, 0.0, 0.0)))
-    time.sleep(0.3)
+    time.sleep(0.6)  # damping brings 2 cm/s to rest in ~0.3 s; margin for a loaded machine
     state = follower.arm.read_state()
 
     # Nothing is held: force mode gets only the damping -Kd xdot, which vanishes as the arm comes to rest.

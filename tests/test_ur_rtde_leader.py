@@ -25,7 +25,7 @@ DEADBAND_N = LeaderSettings().force_deadband_n
 # loosened so that a scheduling stall never stops an arm mid-test (the follower's own faults are pinned in
 # test_ur_rtde_faults.py; the handle sensor's stall is still detected, at 0.3 s).
 LOOSE_FOLLOWER = UrRtdeSettings(max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0)
-LOOSE_LEADER = LeaderSettings(sensor_stale_after_s=0.3, max_cycle_gap_s=0.5)
+LOOSE_LEADER = LeaderSettings(sensor_stale_after_s=0.3, max_cycle_gap_s=0.5, controller_watchdog_hz=2.0)
 
 
 @pytest.fixture(scope="module")

@@ -71,6 +71,8 @@ class LeaderSettings:
     gripper_input_bit: int = 16
     frequency_hz: float = 500.0
     max_cycle_gap_s: float = 0.1
+    # The leader controller's watchdog (setWatchdog): its program stops if servoL stops for 1 / this (Hz).
+    controller_watchdog_hz: float = 10.0
 
     def __post_init__(self) -> None:
         if not 0.03 <= self.servo_lookahead_s <= 0.2:
@@ -145,7 +147,7 @@ class UrRtdeLeaderArm:
             target = list(self._follower.getActualTCPPose())
             if not self._control.moveL(target, s.approach_speed_m_s, s.approach_acceleration_m_s2):
                 raise SafetyFaultError(f"leader UR5e {self.leader_ip}: moveL to the follower's pose was refused")
-            self._control.setWatchdog(10.0)
+            self._control.setWatchdog(s.controller_watchdog_hz)
         except RuntimeError as exc:
             self._close()
             raise ArmConnectionLostError(f"leader {self.leader_ip} / follower {self.follower_ip}: {exc}") from exc

@@ -35,6 +35,7 @@ RUNTIME_STOPPED, RUNTIME_PLAYING, RUNTIME_PAUSED = 1, 2, 4
 SAFETY_BIT_NORMAL, SAFETY_BIT_PROTECTIVE, SAFETY_BIT_ROBOT_ESTOP, SAFETY_BIT_ESTOP = 0, 2, 6, 7
 ROBOT_STATUS_POWER_ON, ROBOT_STATUS_PROGRAM_RUNNING = 0, 1
 JOINT_MODE_RUNNING = 253
+MOVEL_MARGIN_S = 1.0  # a movel's time beyond its straight-line duration before it is declared done (s)
 
 
 @dataclass
@@ -89,6 +90,7 @@ class FakeURController:
         self._twist = np.zeros(6)
         self._goal: np.ndarray | None = None  # movel / servoL target pose (6,)
         self._goal_speed = (0.25, 1.0)  # m/s, rad/s
+        self._movel_deadline_s = 0.0  # controller time by which the current movel is done (s)
         self._speed_target = np.zeros(6)
         self._speed_acc = 0.25
         self._speed_until_s = np.inf
@@ -298,6 +300,10 @@ class FakeURController:
         self.end_force_mode()
         self._goal, self._goal_speed = np.asarray(pose, dtype=float), (max(speed, 1e-4), max(speed, 1e-4) * 4.0)
         self._mode = "movel"
+        # A movel ends when its trajectory ends: the fake's tracker is done at the target, or at the latest after
+        # the time the straight line takes plus a margin, so that a blocking moveL never hangs its client.
+        distance_m = float(np.linalg.norm(self._goal[:3] - self.twin.tcp_pose_matrix()[0]))
+        self._movel_deadline_s = self.timestamp_s + distance_m / self._goal_speed[0] + MOVEL_MARGIN_S
 
     def servo_l(self, pose: np.ndarray, time_s: float, lookahead_s: float, gain: float) -> None:
         if self._mode == "force":
@@ -387,10 +393,14 @@ class FakeURController:
                 [_clip_norm(gain * error[:3], self._goal_speed[0]), _clip_norm(gain * error[3:], self._goal_speed[1])]
             )
             self._twist = v
-            if self._mode == "movel" and (
+            arrived = (
                 np.linalg.norm(error[:3]) < self.settings.arrive_tolerance_m
                 and np.linalg.norm(error[3:]) < self.settings.arrive_tolerance_rad
-            ):
+            )
+            if self._mode == "movel" and not arrived and self.timestamp_s > self._movel_deadline_s:
+                self._log_event(f"movel ended {np.linalg.norm(error[:3]) * 1e3:.1f} mm from its target")
+                arrived = True
+            if self._mode == "movel" and arrived:
                 self._mode, self._twist = "idle", np.zeros(6)
         elif self._mode == "speed":
             target = self._speed_target if self.timestamp_s < self._speed_until_s else np.zeros(6)
