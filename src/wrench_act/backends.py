@@ -35,14 +35,19 @@ class TwinCamera:
 class DeviceCamera:
     """A LeRobot camera (RealSense, OpenCV, the fake UR's) read like the twin's: the newest frame, RGB uint8."""
 
-    def __init__(self, camera, timeout_ms: float = 200.0) -> None:
-        self._camera, self.timeout_ms = camera, timeout_ms
+    def __init__(self, camera, timeout_ms: float = 200.0, max_age_ms: int = 1000) -> None:
+        self._camera, self.timeout_ms, self.max_age_ms = camera, timeout_ms, max_age_ms
 
     def connect(self) -> None:
         self._camera.connect()
 
     def read(self) -> np.ndarray:
-        return self._camera.async_read(timeout_ms=self.timeout_ms)
+        """The next frame; if none comes within `timeout_ms`, the newest one up to `max_age_ms` old (a slow frame
+        repeats one image rather than end a recording); older than that, the camera's error."""
+        try:
+            return self._camera.async_read(timeout_ms=self.timeout_ms)
+        except TimeoutError:
+            return self._camera.read_latest(max_age_ms=self.max_age_ms)
 
     def disconnect(self) -> None:
         if self._camera.is_connected:
