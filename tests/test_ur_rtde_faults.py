@@ -8,6 +8,8 @@ typical latency (printed by each test), not a bound a test here can hold every t
 """
 
 import math
+import os
+import signal
 import sys
 import time
 
@@ -17,7 +19,8 @@ import pytest
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
-from wrench_act.errors import InvalidWrenchError, SafetyFaultError
+from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
+from wrench_act.robots.ur5e_follower import UR5eFollowerConfig
 
 HOST = "127.0.0.22"
 PERIOD_S = 0.02
@@ -95,16 +98,16 @@ def test_controller_fault_stops_force_mode_with_a_clear_error(follower, command,
     follower.disconnect()  # every exit path: disconnecting a faulted arm is clean
 
 
-def test_host_loop_stall_is_a_fault_that_stops_force_mode(follower) -> None:
-    # A real host stall: this thread keeps the GIL for 0.3 s, starving the 500 Hz driver thread.
-    previous = sys.getswitchinterval()
-    sys.setswitchinterval(1.0)
+def test_driver_process_stall_is_a_fault_that_stops_force_mode(follower) -> None:
+    """The OS stops the driver process for 1.5 dead-man periods (SIGSTOP): when it runs again, its 500 Hz loop
+    finds the gap, faults and stops force mode; the controller's watchdog has already ended it meanwhile."""
+    pid = follower.arm.pid
+    os.kill(pid, signal.SIGSTOP)
     try:
-        end = time.perf_counter() + 1.5 * DRIVER.max_cycle_gap_s
-        while time.perf_counter() < end:
-            math.sqrt(2.0)
+        time.sleep(1.5 * DRIVER.max_cycle_gap_s)
     finally:
-        sys.setswitchinterval(previous)
+        os.kill(pid, signal.SIGCONT)
+    time.sleep(0.05)
     error, _ = first_error(follower)
 
     assert isinstance(error, SafetyFaultError), f"{type(error).__name__}: {error}"
@@ -113,20 +116,47 @@ def test_host_loop_stall_is_a_fault_that_stops_force_mode(follower) -> None:
     assert_force_mode_ended()
 
 
-def test_controller_watchdog_stops_force_mode_when_the_host_goes_silent(fake, make_follower) -> None:
-    """The controller-side watchdog (setWatchdog) catches a host that stops sending, whatever the host does."""
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    robot = make_follower(
-        backend="ur_rtde", robot_ip=HOST, ur_rtde=DRIVER, camera_configs=fake_ur_cameras(HOST, 32, 32)
-    )
-    robot.arm._running.clear()  # the driver thread ends without its stop sequence, as if the process hung
-    robot.arm._thread.join(timeout=1.0)
+def test_stalled_host_process_releases_the_held_wrench_to_damping(follower) -> None:
+    """The recording process keeps the GIL for 3 watchdog timeouts (cameras, image writers, a slow policy): the
+    driver process runs on, and the command loop's watchdog replaces the stale 3 N target with zero wrench plus
+    damping. Force mode stays on; nothing is a fault."""
+    watchdog_s = UR5eFollowerConfig().safety.watchdog_timeout_s
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(1.0)
+    try:
+        end = time.perf_counter() + 3.0 * watchdog_s
+        while time.perf_counter() < end:
+            math.sqrt(2.0)
+    finally:
+        sys.setswitchinterval(previous)
+    state = follower.arm.read_state()
+
+    assert state.watchdog_tripped, "a target older than the watchdog timeout must be dropped"
+    assert abs(state.commanded_wrench[0]) < 1.0, f"still pushing {state.commanded_wrench[0]:.2f} N along x"
+    assert fake_status()["motion"] == "force", "a stale target is not a fault: force mode holds zero wrench"
+
+
+def test_controller_watchdog_stops_force_mode_when_the_driver_process_goes_silent(follower) -> None:
+    """The controller-side watchdog (setWatchdog) catches a driver that stops sending, whatever the host does;
+    a driver process that then dies (SIGKILL, as a segfault would) is a lost link named as such, and this process
+    lives on."""
+    os.kill(follower.arm.pid, signal.SIGSTOP)
     time.sleep(1.5 / DRIVER.controller_watchdog_hz)
 
     assert_force_mode_ended()
     assert fake_status()["runtime_state"] == "1", "the watchdog should stop the program"
     assert "watchdog" in dashboard(HOST, "fake last_event")
+
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    assert dashboard(HOST, "play") == "Starting program"  # as if something restarted the script meanwhile
+    os.kill(follower.arm.pid, signal.SIGKILL)
+    error, _ = first_error(follower)
+    assert isinstance(error, ArmConnectionLostError), f"{type(error).__name__}: {error}"
+    assert "SIGKILL" in str(error) and HOST in str(error), str(error)
+    time.sleep(0.2)
+    assert fake_status()["runtime_state"] == "1", "the host stops the program after its driver process died"
+    assert "dashboard stop" in dashboard(HOST, "fake last_event")
+    follower.disconnect()  # disconnecting after the driver died is clean
 
 
 def test_nan_action_is_refused_and_leaves_zero_wrench_plus_damping(follower) -> None:
@@ -141,62 +171,21 @@ def test_nan_action_is_refused_and_leaves_zero_wrench_plus_damping(follower) -> 
     assert fake_status()["motion"] == "force", "a refused action keeps force mode on, holding zero wrench"
 
 
-DROP_SCRIPT = """
-import json, os, sys, time
-from tests.fake_ur import dashboard
-from wrench_act.cameras import fake_ur_cameras
-from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-host = sys.argv[1]
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
-robot = UR5eFollower(UR5eFollowerConfig(backend="ur_rtde", robot_ip=host, camera_height=32, camera_width=32,
-                                        cameras=fake_ur_cameras(host, 32, 32),
-                                        ur_rtde=UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.2,
-                                                               controller_watchdog_hz=5.0)))
-robot.connect()
-act = dict.fromkeys(robot.action_features, 0.0)
-act["wrench.fx"] = 3.0
-for _ in range(10):
-    robot.send_action(act)
-    time.sleep(0.02)
-dashboard(host, "fake drop_connections")
-start = time.monotonic()
-while time.monotonic() - start < 2.0:
-    try:
-        robot.get_observation()
-    except Exception as exc:
-        print(json.dumps({"type": type(exc).__name__, "message": str(exc), "latency_s": time.monotonic() - start}),
-              flush=True)
-        break
-    time.sleep(0.001)
-os._exit(0)  # ur_rtde 1.6.5's control interface may crash in its own thread after a lost link (see below)
-"""
+def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_force_mode(follower) -> None:
+    """The controller drops every RTDE connection. ur_rtde 1.6.5's control interface has segfaulted in its own
+    receive thread (`RTDE::isDataAvailable`) after a lost link; the driver process takes that, this one does not.
+    What is pinned: the next call raises a clear lost-link error within the dead-man bound, and force mode on the
+    controller ends (its watchdog, or the stop after ur_rtde's in-call reconnect)."""
+    assert dashboard(HOST, "fake drop_connections").startswith("fake:")
+    error, latency_s = first_error(follower)
+    print(f"link drop: {type(error).__name__} after {latency_s * 1e3:.1f} ms: {error}")
 
-
-def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_force_mode(fake) -> None:
-    """The controller drops every RTDE connection. Run in a child process: after a lost link, ur_rtde 1.6.5's
-    control interface segfaulted in its own receive thread (`RTDE::isDataAvailable`) in some runs, which would
-    take pytest down. What is pinned: the next call raises a clear lost-link error within the dead-man bound, and
-    force mode on the controller ends (its watchdog, or the stop after ur_rtde's in-call reconnect)."""
-    import json
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    root = Path(__file__).resolve().parents[1]
-    proc = subprocess.run(
-        [sys.executable, "-c", DROP_SCRIPT, HOST], capture_output=True, text=True, timeout=60, cwd=root,
-        env={**os.environ, "PYTHONPATH": str(root)}, check=False,
-    )
-    lines = [line for line in proc.stdout.splitlines() if line.startswith("{")]
-    assert lines, f"no error reported (rc {proc.returncode}): {proc.stdout[-2000:]} {proc.stderr[-2000:]}"
-    report = json.loads(lines[0])
-    print(f"link drop: {report['type']} after {report['latency_s'] * 1e3:.1f} ms; child rc {proc.returncode}")
-
-    assert report["type"] == "ArmConnectionLostError", report
-    assert "connection" in report["message"] and HOST in report["message"], report
-    assert report["latency_s"] < DETECTION_BOUND_S
+    assert isinstance(error, ArmConnectionLostError), f"{type(error).__name__}: {error}"
+    assert HOST in str(error), str(error)  # the lost link, or the driver process's crash that followed it
+    assert latency_s < DETECTION_BOUND_S
     time.sleep(1.5 / DRIVER.controller_watchdog_hz)
     assert_force_mode_ended()
+    # ur_rtde reconnects on its own and re-uploads its script, which can resume the last forceMode with no watchdog:
+    # the driver process exits, and the host stops the program from the dashboard.
+    assert "dashboard stop" in dashboard(HOST, "fake last_event")
+    follower.disconnect()

@@ -8,6 +8,7 @@ from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
 from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.drivers.driver_process import DriverProcess, DriverProcessSettings
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.drivers.ur_rtde_leader import LeaderSettings
 from wrench_act.safety import SafetyLimits
@@ -122,19 +123,40 @@ def _command_loop(spec: FollowerBackendSpec) -> WrenchCommandLoop | PoseCommandL
 
 
 def _make_ur_rtde_follower(spec: FollowerBackendSpec) -> ForceModeArm:
-    from wrench_act.drivers.robotiq import RobotiqConfig, RobotiqGripper
-    from wrench_act.drivers.ur_rtde_arm import UrRtdeFollowerArm
+    from wrench_act.drivers.ur_rtde_arm import build_follower_arm
 
-    gripper = None
-    if spec.robotiq_port is not None:
-        gripper = RobotiqGripper(RobotiqConfig(host=spec.robot_ip, port=spec.robotiq_port))
-    return UrRtdeFollowerArm(
-        spec.robot_ip,
-        _command_loop(spec),
-        spec.force_mode,
-        spec.ur_rtde or UrRtdeSettings(),
-        action_space=spec.action_space,
-        gripper=gripper,
+    settings = spec.ur_rtde or UrRtdeSettings()
+    kwargs = {
+        "robot_ip": spec.robot_ip,
+        "loop": _command_loop(spec),
+        "force_mode": spec.force_mode,
+        "settings": settings,
+        "action_space": spec.action_space,
+        "robotiq_port": spec.robotiq_port,
+    }
+    name = f"UR5e {spec.robot_ip}"
+    return _in_driver_process(
+        name, spec.robot_ip, build_follower_arm, kwargs, settings.process, settings.max_cycle_gap_s
+    )
+
+
+def _in_driver_process(
+    name: str, robot_ip: str, factory, kwargs: dict, process: DriverProcessSettings, max_cycle_gap_s: float
+) -> ForceModeArm:
+    """The driver `factory(**kwargs)` builds, in its own process unless `process.enabled` is False. If that process
+    ends without its stop sequence, the controller's program is stopped from its dashboard."""
+    if not process.enabled:
+        return factory(**kwargs)
+    from wrench_act.drivers.ur_dashboard import stop_program
+
+    return DriverProcess(
+        name,
+        factory,
+        kwargs,
+        # An ordinary call is answered within the driver's dead-man limit, or the driver is not keeping up.
+        reply_timeout_s=max_cycle_gap_s,
+        settings=process,
+        on_unexpected_exit=lambda: stop_program(robot_ip, timeout_s=process.exit_timeout_s),
     )
 
 
@@ -152,7 +174,12 @@ def make_leader_backend(
     if backend == "ur_rtde":
         from wrench_act.drivers.ur_rtde_leader import UrRtdeLeaderArm
 
-        return UrRtdeLeaderArm(leader_ip, follower_ip, leader or LeaderSettings())
+        settings = leader or LeaderSettings()
+        kwargs = {"leader_ip": leader_ip, "follower_ip": follower_ip, "settings": settings}
+        name = f"leader UR5e {leader_ip}"
+        return _in_driver_process(
+            name, leader_ip, UrRtdeLeaderArm, kwargs, settings.process, settings.max_cycle_gap_s
+        )
     from wrench_act.sim.leader_arm import TwinLeaderArm
 
     return TwinLeaderArm(task, twin_id=twin_id, seed=seed)

@@ -18,12 +18,14 @@ negative. Force mode's wrench is what the robot applies to its environment, the 
 import logging
 import threading
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from wrench_act.arm.interface import ArmState, ForceModeSettings
 from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.drivers.driver_process import DriverProcessSettings
 from wrench_act.errors import (
     ArmConnectionLostError,
     ArmNotConnectedError,
@@ -74,6 +76,8 @@ class UrRtdeSettings:
     timing_log_path: str | None = None
     # Time to wait for the arm to come to rest after forceModeStop before the script is stopped (s).
     stop_timeout_s: float = 2.0
+    # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
+    process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.frequency_hz <= 500.0:
@@ -128,6 +132,8 @@ class UrRtdeFollowerArm:
         self._last_cycle_end_s = 0.0  # monotonic time the driver loop last completed a cycle (s)
         self._link_lost = False  # a lost link: nothing more may be sent on, or closed in, the control interface
         self._reconnected = False  # ur_rtde reconnected inside a blocked call
+        # Called (from the driver thread) with the fault once a lost link is latched; the driver process exits then.
+        self.on_link_lost: Callable[[WrenchActError], None] | None = None
         self.cycle_starts_s: list[float] = []  # monotonic start of each driver cycle, for the timing benchmark
         self.record_cycles = settings.timing_log_path is not None
 
@@ -297,8 +303,10 @@ class UrRtdeFollowerArm:
             if problem is not None and "connection" not in problem:
                 problem = self._diagnose(problem)
             if problem is not None:
-                error_type = ArmConnectionLostError if "connection" in problem or "stale" in problem else None
-                self._fail((error_type or SafetyFaultError)(f"UR5e {self.robot_ip}: {problem}; force mode stopped"))
+                if "connection" in problem or "stale" in problem:
+                    self._fail(ArmConnectionLostError(f"UR5e {self.robot_ip}: {problem}; its watchdog ends force mode"))
+                else:
+                    self._fail(SafetyFaultError(f"UR5e {self.robot_ip}: {problem}; force mode stopped"))
                 return
             with self._lock:
                 pos, rot = state.tcp_pose[:3], rotvec_to_matrix(state.tcp_pose[3:])
@@ -360,6 +368,8 @@ class UrRtdeFollowerArm:
             # interface crashed (a race in RTDE::isDataAvailable with its own receive thread) when disconnected or
             # written to meanwhile. The controller's watchdog ends force mode.
             self._link_lost = True
+            if self.on_link_lost is not None:
+                self.on_link_lost(error)
             return
         self._stop_controller()
 
@@ -474,6 +484,21 @@ class UrRtdeFollowerArm:
                     pass
         self._control = self._receive = None
         self._link_lost = self._reconnected = False
+
+
+def build_follower_arm(
+    robot_ip: str,
+    loop: WrenchCommandLoop | PoseCommandLoop,
+    force_mode: ForceModeSettings,
+    settings: UrRtdeSettings,
+    action_space: str,
+    robotiq_port: int | None,
+) -> UrRtdeFollowerArm:
+    """The follower driver with its Robotiq gripper on the controller's URCap port (None: no gripper)."""
+    from wrench_act.drivers.robotiq import RobotiqConfig, RobotiqGripper
+
+    gripper = None if robotiq_port is None else RobotiqGripper(RobotiqConfig(host=robot_ip, port=robotiq_port))
+    return UrRtdeFollowerArm(robot_ip, loop, force_mode, settings, action_space=action_space, gripper=gripper)
 
 
 def cycle_timing(starts_s: list[float], period_s: float) -> dict[str, float]:

@@ -20,11 +20,12 @@ bit (`gripper_input_bit`, default the tool digital input 0): held = close.
 import logging
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from wrench_act.arm.interface import ArmState
+from wrench_act.drivers.driver_process import DriverProcessSettings
 from wrench_act.drivers.netft import NetFTConfig, NetFTReader
 from wrench_act.drivers.ur_rtde_arm import (
     ROBOT_MODE_RUNNING,
@@ -73,6 +74,8 @@ class LeaderSettings:
     max_cycle_gap_s: float = 0.1
     # The leader controller's watchdog (setWatchdog): its program stops if servoL stops for 1 / this (Hz).
     controller_watchdog_hz: float = 10.0
+    # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
+    process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
 
     def __post_init__(self) -> None:
         if not 0.03 <= self.servo_lookahead_s <= 0.2:

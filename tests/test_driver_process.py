@@ -1,0 +1,118 @@
+"""The real-arm driver in its own process (`wrench_act.drivers.driver_process`), against `wrench-act-fake-ur`.
+
+The host process and the driver process can each die or stall while the arm is in force mode; in every case
+force mode must end, and the surviving side must say why. The faults of the driver process itself (SIGSTOP,
+SIGKILL, a segfault after a lost link) are pinned in `test_ur_rtde_faults.py`.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.fake_ur import dashboard, fake_ur
+from wrench_act.cameras import fake_ur_cameras
+from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+
+HOST = "127.0.0.24"
+DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.2, controller_watchdog_hz=5.0)
+ROOT = Path(__file__).resolve().parents[1]
+
+HOST_SCRIPT = """
+import sys, time
+from wrench_act.cameras import fake_ur_cameras
+from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+host = sys.argv[1]
+robot = UR5eFollower(UR5eFollowerConfig(backend="ur_rtde", robot_ip=host, camera_height=32, camera_width=32,
+                                        cameras=fake_ur_cameras(host, 32, 32),
+                                        ur_rtde=UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.2,
+                                                               controller_watchdog_hz=5.0)))
+robot.connect()
+print("driver", robot.arm.pid, flush=True)
+act = dict.fromkeys(robot.action_features, 0.0)
+act["wrench.fx"] = 3.0
+while True:
+    robot.send_action(act)
+    time.sleep(0.02)
+"""
+
+
+@pytest.fixture(scope="module")
+def fake(tmp_path_factory: pytest.TempPathFactory):
+    with fake_ur(HOST, tmp_path_factory.mktemp("fake_ur") / "fake_ur.log") as proc:
+        yield proc
+
+
+def fake_status() -> dict[str, str]:
+    words = dashboard(HOST, "fake status").split()[1:]
+    return dict(zip(words[::2], words[1::2], strict=False))
+
+
+def wait_for(condition, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return condition()
+
+
+def test_host_killed_in_force_mode_makes_the_driver_process_stop_the_arm(fake) -> None:
+    """A recording process killed outright (SIGKILL: no finally, no disconnect) while it pushes 3 N: its driver
+    process reads EOF on the pipe and runs the arm's own stop sequence (forceModeStop, stopScript), faster than
+    the controller's watchdog would, and then exits."""
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
+    host = subprocess.Popen(
+        [sys.executable, "-c", HOST_SCRIPT, HOST], stdout=subprocess.PIPE, text=True, cwd=ROOT,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    try:
+        line = host.stdout.readline()
+        assert line.startswith("driver "), f"the host did not connect: {line!r}"
+        driver_pid = int(line.split()[1])
+        assert wait_for(lambda: fake_status()["motion"] == "force", 5.0), "the host never entered force mode"
+        host.kill()
+        host.wait(timeout=5.0)
+
+        assert wait_for(lambda: fake_status()["motion"] in ("idle", "stopping"), 1.0), "force mode outlived its host"
+        assert "stopScript() from the client" in dashboard(HOST, "fake last_event"), "the stop sequence, not a watchdog"
+        assert wait_for(lambda: not _alive(driver_pid), DRIVER.process.exit_timeout_s), "the driver process lingers"
+    finally:
+        if host.poll() is None:
+            host.kill()
+            host.wait()
+
+
+def test_ctrl_c_is_the_host_s_to_handle_the_driver_process_keeps_force_mode(fake, make_follower) -> None:
+    """Ctrl-C signals the whole foreground process group. The driver process ignores SIGINT, so that the host's
+    own handling (LeRobot saves the episode, then disconnects the robot) decides how force mode ends."""
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
+    robot = make_follower(
+        backend="ur_rtde", robot_ip=HOST, ur_rtde=DRIVER, camera_configs=fake_ur_cameras(HOST, 32, 32)
+    )
+    os.kill(robot.arm.pid, signal.SIGINT)
+    time.sleep(0.1)
+
+    assert robot.arm.read_state().time_s > 0.0, "the driver process must answer after SIGINT"
+    assert fake_status()["motion"] == "force"
+    robot.disconnect()
+    assert fake_status()["motion"] in ("idle", "stopping")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie (exited, not yet reaped by the init that inherited it) counts as gone
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
