@@ -10,6 +10,9 @@ loop. Faults (link lost, stale stream, protective or emergency stop, script stop
 loop overrunning its deadline) end the loop: zero wrench, `forceModeStop`, `stopScript`, and the next call on the
 arm raises an error naming the fault. Every exit path runs the same stop sequence.
 
+Built through `backends.py`, the driver runs in its own process (`driver_process.py`): a crash of the ur_rtde wheel
+there is a lost link here, and the host stops the controller's program from its dashboard.
+
 Sign convention: the controller's `actual_TCP_force` is the force acting on the TCP from the environment (base
 frame, payload-compensated); the project's `tcp_wrench` is what the tool applies to the environment, its
 negative. Force mode's wrench is what the robot applies to its environment, the project's convention.
