@@ -234,7 +234,7 @@ class UrRtdeFollowerArm:
     def _gripper_position(self) -> float:
         return float(self.gripper.latest_position()) if self.gripper is not None else self._gripper_command
 
-    def _check_link(self, now_s: float, previous: ArmState) -> str | None:
+    def _check_link(self) -> str | None:
         """What is wrong with the controller this cycle, or None."""
         c, r = self._control, self._receive
         if not (r.isConnected() and c.isConnected()):
@@ -243,8 +243,9 @@ class UrRtdeFollowerArm:
             return "emergency stop"
         if r.isProtectiveStopped():
             return "protective stop"
-        if r.getSafetyMode() != SAFETY_MODE_NORMAL:
-            return f"safety mode {r.getSafetyMode()} is not NORMAL"
+        safety_mode = r.getSafetyMode()
+        if safety_mode != SAFETY_MODE_NORMAL:
+            return f"safety mode {safety_mode} is not NORMAL"
         if not c.isProgramRunning():
             return "the control script stopped (controller watchdog, or a program stop)"
         return None
@@ -265,8 +266,9 @@ class UrRtdeFollowerArm:
                 return "emergency stop"
             if r.isProtectiveStopped():
                 return "protective stop"
-            if r.getSafetyMode() != SAFETY_MODE_NORMAL:
-                return f"safety mode {r.getSafetyMode()} is not NORMAL"
+            safety_mode = r.getSafetyMode()
+            if safety_mode != SAFETY_MODE_NORMAL:
+                return f"safety mode {safety_mode} is not NORMAL"
             if time.monotonic() > deadline:
                 return problem
             time.sleep(0.001)
@@ -291,8 +293,7 @@ class UrRtdeFollowerArm:
                     )
                 )
                 return
-            previous = self._state
-            problem = self._check_link(start_s, previous)
+            problem = self._check_link()
             if problem is None:
                 try:
                     state = self._read(start_s)
