@@ -10,9 +10,10 @@ import mujoco
 import numpy as np
 import pytest
 
-ASSETS = Path(__file__).resolve().parents[1] / "src" / "wrench_act" / "sim" / "assets"
-ROBOT_XML = ASSETS / "ur5e_gripper.xml"
-SCENE_XML = ASSETS / "scene_peg_insertion.xml"
+from wrench_act.package_files import ASSETS_DIR
+
+ROBOT_XML = ASSETS_DIR / "ur5e_gripper.xml"
+SCENE_XML = ASSETS_DIR / "scene_peg_insertion.xml"
 
 # Universal Robots, "DH parameters for calculations of kinematics and dynamics", UR5e row.
 DH_D = [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996]

@@ -18,10 +18,10 @@ import sys
 import time
 from pathlib import Path
 
+from wrench_act.package_files import packaged_config
 from wrench_act.scripts.generate import GenerateConfig, generate
 from wrench_act.stats import wilson_interval
 
-CONFIGS = Path(__file__).resolve().parents[3] / "configs"
 BIN = Path(sys.executable).parent
 
 
@@ -59,7 +59,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--camera-height", type=int, default=96)
     p.add_argument("--camera-width", type=int, default=128)
-    p.add_argument("--train-config", type=Path, default=CONFIGS / "train_wrench_act_cpu_smoke.json")
+    p.add_argument(
+        "--train-config",
+        type=Path,
+        default=packaged_config("train_wrench_act_cpu_smoke.json"),
+        help="a lerobot-train config (default: the packaged CPU config, configs/train_wrench_act_cpu_smoke.json)",
+    )
     p.add_argument("--train-steps", type=int, default=600)
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--device", default="auto", help="cpu, cuda or auto")

@@ -6,7 +6,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-ASSETS = Path(__file__).resolve().parent.parent / "assets"
+from wrench_act.package_files import ASSETS_DIR
 
 
 class Task(abc.ABC):
@@ -21,7 +21,7 @@ class Task(abc.ABC):
 
     @property
     def scene_path(self) -> Path:
-        return ASSETS / self.scene_file
+        return ASSETS_DIR / self.scene_file
 
     def build_model(self) -> mujoco.MjModel:
         """Compile the task's scene; tasks with geometry parameters edit the scene before compiling."""
