@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from wrench_act.rollout.loop import involuntary_switches
 from wrench_act.rollout.schedule import (
     PAPER_INFERENCE_HZ,
     AsyncSchedule,
@@ -28,7 +29,7 @@ def step_coded_policy(inference_s: float, stall_after: int | None = None, stall_
     It takes `inference_s` per call, and `stall_s` once on call number `stall_after`."""
     calls = {"n": 0}
 
-    def predict(observed_step: int) -> np.ndarray:
+    def predict(observed_step: float) -> np.ndarray:
         calls["n"] += 1
         time.sleep(inference_s + (stall_s if calls["n"] == stall_after else 0.0))
         return (observed_step + np.arange(CHUNK, dtype=float))[:, None]
@@ -39,24 +40,35 @@ def step_coded_policy(inference_s: float, stall_after: int | None = None, stall_
 
 def run_wall_clock(schedule, steps: int) -> dict:
     """A 50 Hz wall-clock control loop. A step misses its deadline when its action is ready after the end of its
-    20 ms period; misses where the OS woke the loop late (this VM stalls processes by 50-150 ms about once a
-    second) are counted apart, as the machine's, not the schedule's."""
+    20 ms period. As in `wrench_act.rollout.loop`, misses where the loop slept on time and the OS woke it late, or
+    the OS preempted it during the step (this VM stalls processes by 50-150 ms about once a second), and the late
+    steps right after them, are the machine's, not the schedule's: a schedule that blocks waits voluntarily."""
     start = time.monotonic()
-    executed, ages, schedule_misses, machine_stalls = [], [], 0, 0
+    executed, ages, now_steps, schedule_misses, machine_stalls, last_was_machine = [], [], [], 0, 0, False
     for step in range(steps):
         deadline_start = start + step * PERIOD_S
-        time.sleep(max(0.0, deadline_start - time.monotonic()))
-        woke = time.monotonic()
-        result = schedule.step(step, woke, step)
+        remaining = deadline_start - time.monotonic()
+        time.sleep(max(0.0, remaining))
+        woke, switches = time.monotonic(), involuntary_switches()
+        machine = woke > deadline_start + PERIOD_S / 2 if remaining > 0.0 else last_was_machine
+        now_steps.append((woke - start) / PERIOD_S)
+        result = schedule.step(step, woke, now_steps[-1])  # the observation: its own time, in steps
         done = time.monotonic()
-        if done > deadline_start + PERIOD_S:
-            if woke > deadline_start + PERIOD_S / 2:
-                machine_stalls += 1
-            else:
-                schedule_misses += 1
+        missed = done > deadline_start + PERIOD_S
+        machine = machine or involuntary_switches() > switches  # preempted by the OS during the step
+        if missed:
+            machine_stalls += int(machine)
+            schedule_misses += int(not machine)
+        last_was_machine = missed and machine
         executed.append(None if result.action is None else float(result.action[0]))
         ages.append(result.age_s)
-    return {"executed": executed, "ages": ages, "schedule_misses": schedule_misses, "machine_stalls": machine_stalls}
+    return {
+        "executed": executed,
+        "ages": ages,
+        "now_steps": now_steps,
+        "schedule_misses": schedule_misses,
+        "machine_stalls": machine_stalls,
+    }
 
 
 def test_async_schedule_with_a_60_ms_policy_misses_no_deadline_and_executes_the_action_for_now() -> None:
@@ -67,10 +79,11 @@ def test_async_schedule_with_a_60_ms_policy_misses_no_deadline_and_executes_the_
         schedule.close()
 
     assert run["schedule_misses"] == 0, run
-    done = [(step, action) for step, action in enumerate(run["executed"]) if action is not None]
+    done = [(now, action) for now, action in zip(run["now_steps"], run["executed"], strict=True) if action is not None]
     assert len(done) >= 90, f"only {len(done)} of 100 steps had an action"
-    # Time-aligned: the action executed at step n is the one predicted for step n (rounding: +-1 step).
-    assert all(abs(action - step) <= 1 for step, action in done), done
+    # Time-aligned: the action executed at time t is the one predicted for t (rounding to whole steps: +-1 step),
+    # also in the catch-up steps after a machine stall.
+    assert all(abs(action - now) <= 1.0 for now, action in done), done
     ages = np.array([age for age in run["ages"] if math.isfinite(age)])
     assert 0.06 <= np.median(ages) <= 0.06 + 2 * PERIOD_S + 0.03, f"median age {np.median(ages):.3f} s"
 
@@ -81,7 +94,7 @@ def test_sync_schedule_with_the_same_policy_misses_every_deadline() -> None:
     run = run_wall_clock(schedule, steps=10)
 
     assert run["schedule_misses"] + run["machine_stalls"] == 10
-    assert run["executed"][:3] == [0.0, 1.0, 2.0]  # one fresh action per step, predicted for that step
+    assert run["executed"] == pytest.approx(run["now_steps"])  # one fresh action per step: the one for its observation
 
 
 def test_stalled_policy_leaves_steps_without_an_action_once_the_age_limit_passes() -> None:

@@ -10,6 +10,10 @@ from wrench_act.sim.force_mode_controller import AdmittanceParams
 class TwinPhysics:
     """Simulation internals a user rarely touches."""
 
+    # "lockstep": each command is held for `control_period_s` of simulated time, however long the caller takes
+    # (recording, lerobot-eval). "wall": simulated time follows the wall clock, the held command running on while
+    # the caller is slow, as a real arm does (rollouts, so timing means the same as on hardware).
+    clock: str = "lockstep"
     # Policy / teleoperation period (s): in lockstep each command is held for this long (50 Hz).
     control_period_s: float = 0.02
     # Force-mode inner loop period (s); one physics step per cycle, 500 Hz as on the UR5e.
@@ -34,6 +38,8 @@ class TwinPhysics:
     link_drop_after_s: float | None = None
 
     def __post_init__(self) -> None:
+        if self.clock not in ("lockstep", "wall"):
+            raise ValueError(f"twin clock must be 'lockstep' or 'wall', got {self.clock!r}")
         ratio = self.control_period_s / self.inner_period_s
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError(

@@ -1,7 +1,9 @@
 """The twin as a `ForceModeArm`: force mode on the simulated follower UR5e.
 
-Lockstep clock: each `command_wrench` holds the new target for one control period (10 force-mode cycles at
-500 Hz) and advances the simulation by that much, so a 50 Hz caller sees simulated time advance 20 ms per call.
+Lockstep clock (default): each `command_wrench` holds the new target for one control period (10 force-mode
+cycles at 500 Hz) and advances the simulation by that much, so a 50 Hz caller sees simulated time advance 20 ms per
+call. Wall clock (`physics.clock="wall"`): every call first advances the simulation by the wall time since the
+last one, the held target running meanwhile, as on the real arm.
 """
 
 import time
@@ -50,6 +52,7 @@ class TwinFollowerArm:
         self._rotvec_ref: np.ndarray | None = None
         self._total_time_s = 0.0
         self._link_lost = False
+        self._simulated_to_wall_s: float | None = None  # wall clock: the monotonic time the simulation has reached
 
     @property
     def is_connected(self) -> bool:
@@ -84,6 +87,7 @@ class TwinFollowerArm:
         self.loop.clear()
         self._last_command_wall_s = None
         self._rotvec_ref = None
+        self._simulated_to_wall_s = None
 
     def read_state(self) -> ArmState:
         twin = self._require()
@@ -97,6 +101,7 @@ class TwinFollowerArm:
             # The loop paused (lerobot-record saving an episode): the scripted person resets the scene. Without
             # a person at the leader (a policy rollout) nothing resets, however long the policy takes.
             self.reset_episode(self.config.seed + twin.episode_index + 1)
+        self._follow_wall_clock()
         twin.forward()
         pose = twin.tcp_pose()
         pose[3:] = unwrap_rotvec(pose[3:], self._rotvec_ref)
@@ -126,11 +131,27 @@ class TwinFollowerArm:
         if not np.isfinite(gripper_pos):
             self.loop.clear()
             raise InvalidWrenchError(f"non-finite gripper command {gripper_pos}; holding zero wrench")
+        self._follow_wall_clock()
         accepted = self.loop.set_target(target, twin.time_s)
         twin.set_gripper(gripper_pos)
-        self.advance(self.config.physics.control_period_s)
+        if self.config.physics.clock == "lockstep":
+            self.advance(self.config.physics.control_period_s)
         self._last_command_wall_s = time.monotonic()
         return accepted
+
+    def _follow_wall_clock(self) -> None:
+        """Wall clock: simulate, on the held target, the whole force-mode cycles the wall clock has run since the
+        last call (the first call of an episode starts the clock)."""
+        if self.config.physics.clock != "wall":
+            return
+        now_s, inner_s = time.monotonic(), self.config.physics.inner_period_s
+        if self._simulated_to_wall_s is None:
+            self._simulated_to_wall_s = now_s
+            return
+        cycles = int((now_s - self._simulated_to_wall_s) / inner_s)
+        if cycles > 0:
+            self.advance(cycles * inner_s)
+            self._simulated_to_wall_s += cycles * inner_s
 
     def clear_target(self) -> None:
         self.loop.clear()

@@ -115,6 +115,20 @@ class UR5eFollower(Robot):
         sent[GRIPPER_NAME] = gripper
         return sent
 
+    def release(self) -> None:
+        """Drop the held target: from the next force-mode cycle zero wrench plus damping, the safety layer's
+        watchdog path (a rollout with no fresh action)."""
+        self._require().clear_target()
+
+    def reset_scene(self, seed: int) -> bool:
+        """A new scene for the next episode where the backend can make one (the twin: scene `seed`, force mode
+        re-entered at rest); False on a real arm, whose scene a person resets."""
+        reset = getattr(self._require(), "reset_episode", None)
+        if reset is None:
+            return False
+        reset(seed)
+        return True
+
     def _parse_action(self, action: dict[str, Any]) -> tuple[np.ndarray, float]:
         """The target (6,) and gripper command from an action dict, or `InvalidWrenchError` naming the problem."""
         names = action_names(self.config.action_space)

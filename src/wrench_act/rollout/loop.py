@@ -1,0 +1,124 @@
+"""The 50 Hz rollout loop: observe, take the scheduled action, command the robot, record the frame.
+
+Every step has a deadline, the end of its 20 ms period on the wall clock. A step whose command goes out after it
+is a missed deadline. Of those, the machine's are counted apart as machine stalls (this VM stalls processes by
+50-150 ms about once a second; a lab PC with a real-time kernel does not): a step that went to sleep on time and
+that the OS woke more than half a period late, a step the OS preempted (an involuntary context switch of the
+loop's thread), and the late steps that follow one of those until the loop has caught up. A step without a
+fresh enough action (see `schedule.py`) releases the robot to zero wrench plus damping: it never executes a stale
+action, and the step is counted and logged.
+"""
+
+import logging
+import math
+import resource
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class EpisodeTiming:
+    """What one rollout episode's control loop did; times in s."""
+
+    steps: int = 0
+    deadline_misses: int = 0  # command sent after the end of its period (machine stalls included)
+    machine_stalls: int = 0  # of those, steps that slept on time and were woken more than half a period late
+    stale_steps: int = 0  # steps released to zero wrench plus damping: no fresh enough action
+    waiting_steps: int = 0  # steps before the episode's first inference result
+    inferences: int = 0  # steps that executed from a new inference result
+    action_ages_s: list[float] = field(default_factory=list)  # executed actions: now - their observation time
+    duration_s: float = 0.0
+
+    def summary(self) -> dict[str, float]:
+        ages = np.asarray(self.action_ages_s, dtype=float)
+        return {
+            "steps": self.steps,
+            "deadline_misses": self.deadline_misses,
+            "machine_stalls": self.machine_stalls,
+            "stale_steps": self.stale_steps,
+            "waiting_steps": self.waiting_steps,
+            "reinference_hz": self.inferences / self.duration_s if self.duration_s > 0 else 0.0,
+            "action_age_p50_ms": float(np.percentile(ages, 50) * 1e3) if ages.size else math.nan,
+            "action_age_p99_ms": float(np.percentile(ages, 99) * 1e3) if ages.size else math.nan,
+        }
+
+
+def involuntary_switches() -> int:
+    """How often the OS has preempted the calling thread so far (Linux `ru_nivcsw` of RUSAGE_THREAD)."""
+    return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
+
+
+def run_episode(
+    robot,
+    schedule,
+    features: dict[str, dict],
+    control_hz: float,
+    duration_s: float,
+    on_frame=None,
+    events: dict[str, bool] | None = None,
+) -> EpisodeTiming:
+    """Run one episode of `duration_s` on `robot` with `schedule`; `on_frame(frame)` gets each recorded frame
+    (observation and the action actually commanded, in LeRobot's dataset layout)."""
+    from lerobot.utils.feature_utils import build_dataset_frame
+
+    period_s = 1.0 / control_hz
+    action_names = list(robot.action_features)
+    timing = EpisodeTiming()
+    start_s = time.monotonic()
+    last_miss_was_machine = False
+    for step in range(round(duration_s * control_hz)):
+        if events is not None and (events.get("exit_early") or events.get("stop_recording")):
+            break
+        due_s = start_s + step * period_s
+        remaining_s = due_s - time.monotonic()
+        if remaining_s > 0.0:
+            time.sleep(remaining_s)
+        woke_s, switches = time.monotonic(), involuntary_switches()
+        if remaining_s > 0.0:
+            machine = woke_s > due_s + period_s / 2  # slept on time, woken late: the OS's
+        else:
+            machine = last_miss_was_machine  # starting late continues the previous step's overrun
+        observation = robot.get_observation()
+        frame = build_dataset_frame(features, observation, prefix="observation")
+        result = schedule.step(step, woke_s, frame)
+        if result.action is None:
+            robot.release()
+            sent = _held_action(robot, observation, action_names)
+            if math.isfinite(result.age_s):
+                timing.stale_steps += 1
+                logger.warning("step %d: no action fresher than the age limit (%.0f ms); zero wrench", step,
+                               result.age_s * 1e3)
+            else:
+                timing.waiting_steps += 1
+        else:
+            sent = robot.send_action(dict(zip(action_names, map(float, result.action), strict=True)))
+            timing.action_ages_s.append(result.age_s)
+            timing.inferences += int(result.inferred)
+        sent_s = time.monotonic()
+        missed = sent_s > due_s + period_s
+        machine = machine or involuntary_switches() > switches
+        if missed:
+            timing.deadline_misses += 1
+            timing.machine_stalls += int(machine)
+        last_miss_was_machine = missed and machine
+        timing.steps += 1
+        if on_frame is not None:
+            on_frame({**frame, **build_dataset_frame(features, sent, prefix="action")})
+    timing.duration_s = time.monotonic() - start_s
+    return timing
+
+
+def _held_action(robot, observation: dict[str, Any], action_names: list[str]) -> dict[str, float]:
+    """What a released step commands, in the action space's terms: zero wrench, or (pose actions) the measured
+    pose the damped arm comes to rest near; the gripper keeps its position."""
+    action = {name: 0.0 for name in action_names}
+    if robot.config.action_space == "pose":
+        action.update({name: float(observation[name]) for name in action_names if name in observation})
+    gripper = action_names[-1]
+    action[gripper] = float(observation.get(gripper, 0.0))
+    return action

@@ -1,0 +1,177 @@
+"""`wrench-act-rollout`: run a trained policy on `ur5e_follower` at 50 Hz and record its episodes.
+
+    wrench-act-rollout --robot.type=ur5e_follower --policy.path=outputs/train/checkpoints/last/pretrained_model \
+      --dataset.repo_id=local/rollout_peg --dataset.root=outputs/rollout_peg --dataset.fps=50 \
+      --dataset.num_episodes=5 --dataset.episode_time_s=10 --dataset.single_task="Insert the peg into the hole." \
+      --dataset.push_to_hub=false --inference.mode=async
+
+Any backend (`--robot.backend=twin`, the fake UR controller, the real arm) and either action space (wrench or
+pose). On the twin, simulated time follows the wall clock (`twin_physics.clock=wall`), so timing means what it
+means on the arm. Inference schedules (`--inference.mode`, `--inference.inference_hz`): see
+`wrench_act.rollout.schedule`. Keyboard: right arrow ends an episode, left arrow re-records it, Esc stops.
+
+Why not stock `lerobot-rollout`: in LeRobot 0.6.1 it keeps only robot features ending in `.pos` or `.vel`
+(`lerobot/rollout/context.py`, the `observation_features_hw` and `action_features_hw` filters), so this robot's
+`ee.*`/`ft.*` state and `wrench.*` action never reach the policy or the dataset; and its inference engines are
+chosen by `isinstance` in `lerobot/rollout/inference/factory.py`, so no schedule can be added from a plugin. This
+command is built from the same LeRobot parts: a draccus config with `--policy.path`, the policy class and its
+saved pre/post processors, `build_dataset_frame`, `LeRobotDataset`, `VideoEncodingManager` and the keyboard
+events. Every exit path disconnects the robot (force mode stopped) and finalizes the dataset.
+"""
+
+import json
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lerobot.configs import parser
+from lerobot.configs.dataset import DatasetRecordConfig
+from lerobot.configs.policies import PreTrainedConfig
+from lerobot.robots import RobotConfig
+
+from wrench_act.rollout.schedule import InferenceSchedule
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class RolloutConfig:
+    robot: RobotConfig
+    dataset: DatasetRecordConfig
+    # Loaded from --policy.path (a lerobot-train `pretrained_model` folder); its fields can be overridden.
+    policy: PreTrainedConfig | None = None
+    inference: InferenceSchedule = field(default_factory=InferenceSchedule)
+    device: str = "cpu"
+    # Torch intra-op threads for inference; 1 leaves the other core to the 50 Hz loop on a 2-core machine. None:
+    # torch's default.
+    torch_threads: int | None = 1
+    play_sounds: bool = False
+    # Per-episode loop timing (deadline misses, stale steps, action age, re-inference rate) as JSON; None: logged only.
+    timing_log_path: str | None = None
+
+    def __post_init__(self) -> None:
+        policy_path = parser.get_path_arg("policy")
+        if policy_path:
+            overrides = parser.get_cli_overrides("policy") or []
+            self.policy = PreTrainedConfig.from_pretrained(policy_path, cli_overrides=overrides)
+            self.policy.pretrained_path = Path(policy_path)
+        if self.policy is None:
+            raise ValueError("--policy.path is required: a lerobot-train checkpoint's pretrained_model folder")
+        if self.robot.type != "ur5e_follower":
+            raise ValueError(f"wrench-act-rollout drives ur5e_follower, not {self.robot.type!r}")
+        if self.dataset.fps != self.inference.control_hz:
+            raise ValueError(
+                f"--dataset.fps ({self.dataset.fps}) must equal --inference.control_hz ({self.inference.control_hz})"
+            )
+        if self.robot.backend == "twin" and self.robot.twin_physics.clock != "wall":
+            logger.info("twin backend: simulated time follows the wall clock during a rollout")
+            self.robot.twin_physics.clock = "wall"
+
+    @classmethod
+    def __get_path_fields__(cls) -> list[str]:
+        return ["policy"]
+
+
+@parser.wrap()
+def rollout(cfg: RolloutConfig):
+    from lerobot.datasets import LeRobotDataset, VideoEncodingManager
+    from lerobot.robots.utils import make_robot_from_config
+    from lerobot.utils.feature_utils import hw_to_dataset_features
+    from lerobot.utils.keyboard_input import init_keyboard_listener
+    from lerobot.utils.utils import log_say
+
+    from wrench_act.rollout.loop import run_episode
+    from wrench_act.rollout.policy import PolicyChunks
+    from wrench_act.rollout.schedule import make_schedule
+
+    # Policy first: a bad --policy.path fails before the robot moves.
+    robot = make_robot_from_config(cfg.robot)
+    predictor = PolicyChunks(cfg.policy, cfg.device, cfg.dataset.single_task, robot.name, cfg.torch_threads)
+    use_video = cfg.dataset.video
+    features = {
+        **hw_to_dataset_features(robot.action_features, "action", use_video),
+        **hw_to_dataset_features(robot.observation_features, "observation", use_video),
+    }
+    dataset = LeRobotDataset.create(
+        cfg.dataset.repo_id,
+        cfg.dataset.fps,
+        root=cfg.dataset.root,
+        robot_type=robot.name,
+        features=features,
+        use_videos=use_video,
+        image_writer_processes=cfg.dataset.num_image_writer_processes,
+        image_writer_threads=cfg.dataset.num_image_writer_threads_per_camera * 3,
+        batch_encoding_size=cfg.dataset.video_encoding_batch_size,
+        rgb_encoder=cfg.dataset.rgb_encoder,
+        streaming_encoding=cfg.dataset.streaming_encoding,
+        encoder_queue_maxsize=cfg.dataset.encoder_queue_maxsize,
+        encoder_threads=cfg.dataset.encoder_threads,
+    )
+    schedule = make_schedule(predictor, cfg.inference, time.monotonic, predictor.chunk_size)
+    listener, events = None, {"exit_early": False, "stop_recording": False, "rerecord_episode": False}
+    timings: list[dict] = []
+    try:
+        robot.connect()
+        listener, events = init_keyboard_listener()
+        with VideoEncodingManager(dataset):
+            while dataset.num_episodes < cfg.dataset.num_episodes and not events["stop_recording"]:
+                log_say(f"Rollout episode {dataset.num_episodes}", cfg.play_sounds)
+                predictor.reset()
+                schedule.reset()
+                timing = run_episode(
+                    robot,
+                    schedule,
+                    dataset.features,
+                    cfg.inference.control_hz,
+                    cfg.dataset.episode_time_s,
+                    on_frame=lambda frame: dataset.add_frame({**frame, "task": cfg.dataset.single_task}),
+                    events=events,
+                )
+                robot.release()
+                events["exit_early"] = False
+                if events["rerecord_episode"]:
+                    events["rerecord_episode"] = False
+                    dataset.clear_episode_buffer()
+                else:
+                    dataset.save_episode()
+                    timings.append(timing.summary())
+                    logger.info("episode %d: %s", dataset.num_episodes - 1, json.dumps(timings[-1]))
+                if dataset.num_episodes < cfg.dataset.num_episodes and not events["stop_recording"]:
+                    _reset_phase(robot, cfg, dataset.num_episodes, events)
+    finally:
+        schedule.close()
+        dataset.finalize()
+        if robot.is_connected:
+            robot.disconnect()
+        if listener is not None:
+            listener.stop()
+        if cfg.timing_log_path is not None:
+            Path(cfg.timing_log_path).write_text(json.dumps({"episodes": timings}, indent=2))
+    if cfg.dataset.push_to_hub and dataset.num_episodes > 0:
+        dataset.push_to_hub(tags=cfg.dataset.tags, private=cfg.dataset.private)
+    return dataset
+
+
+def _reset_phase(robot, cfg: RolloutConfig, episode: int, events: dict[str, bool]) -> None:
+    """Between episodes: the twin makes a fresh scene at once; on a real arm, the arm rests at zero wrench plus
+    damping for `reset_time_s` while a person resets the scene (right arrow ends the wait)."""
+    if robot.reset_scene(cfg.robot.seed + episode):
+        return
+    end_s = time.monotonic() + cfg.dataset.reset_time_s
+    while time.monotonic() < end_s and not (events["exit_early"] or events["stop_recording"]):
+        time.sleep(0.05)
+    events["exit_early"] = False
+
+
+def main() -> None:
+    from lerobot.utils.import_utils import register_third_party_plugins
+    from lerobot.utils.utils import init_logging
+
+    init_logging()
+    register_third_party_plugins()
+    rollout()
+
+
+if __name__ == "__main__":
+    main()
