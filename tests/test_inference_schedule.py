@@ -5,12 +5,12 @@ configurable inference time); the schedules under test are the real ones.
 """
 
 import math
+import resource
 import time
 
 import numpy as np
 import pytest
 
-from wrench_act.rollout.loop import involuntary_switches
 from wrench_act.rollout.schedule import (
     PAPER_INFERENCE_HZ,
     AsyncSchedule,
@@ -22,6 +22,11 @@ from wrench_act.rollout.schedule import (
 
 PERIOD_S = 0.02
 CHUNK = 50
+
+
+def involuntary_switches() -> int:
+    """How often the OS has preempted the calling thread so far (Linux `ru_nivcsw` of RUSAGE_THREAD)."""
+    return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
 
 
 def step_coded_policy(inference_s: float, stall_after: int | None = None, stall_s: float = 0.0):
@@ -40,8 +45,8 @@ def step_coded_policy(inference_s: float, stall_after: int | None = None, stall_
 
 def run_wall_clock(schedule, steps: int) -> dict:
     """A 50 Hz wall-clock control loop. A step misses its deadline when its action is ready after the end of its
-    20 ms period. As in `wrench_act.rollout.loop`, misses where the loop slept on time and the OS woke it late, or
-    the OS preempted it during the step (this VM stalls processes by 50-150 ms about once a second), and the late
+    20 ms period. Misses where the loop slept on time and the OS woke it late, or the OS preempted it during the
+    step (this VM stalls processes by 50-150 ms about once a second; nothing else runs in this test), and the late
     steps right after them, are the machine's, not the schedule's: a schedule that blocks waits voluntarily."""
     start = time.monotonic()
     executed, ages, now_steps, schedule_misses, machine_stalls, last_was_machine = [], [], [], 0, 0, False

@@ -1,17 +1,17 @@
 """The 50 Hz rollout loop: observe, take the scheduled action, command the robot, record the frame.
 
-Every step has a deadline, the end of its 20 ms period on the wall clock. A step whose command goes out after it
-is a missed deadline. Of those, the machine's are counted apart as machine stalls (this VM stalls processes by
-50-150 ms about once a second; a lab PC with a real-time kernel does not): a step that went to sleep on time and
-that the OS woke more than half a period late, a step the OS preempted (an involuntary context switch of the
-loop's thread), and the late steps that follow one of those until the loop has caught up. A step without a
-fresh enough action (see `schedule.py`) releases the robot to zero wrench plus damping: it never executes a stale
-action, and the step is counted and logged.
+The loop runs on the wall clock in 20 ms control periods, for `duration_s` (as lerobot-record's episodes). Each
+period's step has a deadline, the end of its period. A step whose command goes out after it misses its deadline;
+a step that overran by whole periods skips them (each counted as missed, no frame recorded for them), so the loop
+never runs behind the clock. Missed deadlines where the loop went to sleep on time and the OS woke it more than
+half a period late are also counted apart, as the machine's stalls (this VM stalls processes by 50-150 ms about
+once a second; a lab PC with a real-time kernel does not). A step without a fresh enough action (see
+`schedule.py`) releases the robot to zero wrench plus damping: it never executes a stale action, and the step is
+counted and logged.
 """
 
 import logging
 import math
-import resource
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,8 +25,8 @@ logger = logging.getLogger(__name__)
 class EpisodeTiming:
     """What one rollout episode's control loop did; times in s."""
 
-    steps: int = 0
-    deadline_misses: int = 0  # command sent after the end of its period (machine stalls included)
+    steps: int = 0  # periods served (a frame each)
+    deadline_misses: int = 0  # periods whose command went out late or not at all (machine stalls included)
     machine_stalls: int = 0  # of those, steps that slept on time and were woken more than half a period late
     stale_steps: int = 0  # steps released to zero wrench plus damping: no fresh enough action
     waiting_steps: int = 0  # steps before the episode's first inference result
@@ -48,11 +48,6 @@ class EpisodeTiming:
         }
 
 
-def involuntary_switches() -> int:
-    """How often the OS has preempted the calling thread so far (Linux `ru_nivcsw` of RUSAGE_THREAD)."""
-    return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
-
-
 def run_episode(
     robot,
     schedule,
@@ -70,28 +65,24 @@ def run_episode(
     action_names = list(robot.action_features)
     timing = EpisodeTiming()
     start_s = time.monotonic()
-    last_miss_was_machine = False
-    for step in range(round(duration_s * control_hz)):
+    period = 0
+    while start_s + period * period_s < start_s + duration_s:
         if events is not None and (events.get("exit_early") or events.get("stop_recording")):
             break
-        due_s = start_s + step * period_s
+        due_s = start_s + period * period_s
         remaining_s = due_s - time.monotonic()
         if remaining_s > 0.0:
             time.sleep(remaining_s)
-        woke_s, switches = time.monotonic(), involuntary_switches()
-        if remaining_s > 0.0:
-            machine = woke_s > due_s + period_s / 2  # slept on time, woken late: the OS's
-        else:
-            machine = last_miss_was_machine  # starting late continues the previous step's overrun
+        woke_s = time.monotonic()
         observation = robot.get_observation()
         frame = build_dataset_frame(features, observation, prefix="observation")
-        result = schedule.step(step, woke_s, frame)
+        result = schedule.step(period, woke_s, frame)
         if result.action is None:
             robot.release()
             sent = _held_action(robot, observation, action_names)
             if math.isfinite(result.age_s):
                 timing.stale_steps += 1
-                logger.warning("step %d: no action fresher than the age limit (%.0f ms); zero wrench", step,
+                logger.warning("period %d: no action fresher than the age limit (%.0f ms); zero wrench", period,
                                result.age_s * 1e3)
             else:
                 timing.waiting_steps += 1
@@ -100,15 +91,16 @@ def run_episode(
             timing.action_ages_s.append(result.age_s)
             timing.inferences += int(result.inferred)
         sent_s = time.monotonic()
-        missed = sent_s > due_s + period_s
-        machine = machine or involuntary_switches() > switches
-        if missed:
-            timing.deadline_misses += 1
-            timing.machine_stalls += int(machine)
-        last_miss_was_machine = missed and machine
         timing.steps += 1
         if on_frame is not None:
             on_frame({**frame, **build_dataset_frame(features, sent, prefix="action")})
+        if sent_s > due_s + period_s:
+            timing.deadline_misses += 1
+            timing.machine_stalls += int(remaining_s > 0.0 and woke_s > due_s + period_s / 2)
+        # The next period not yet over; the ones in between are missed.
+        following = max(period + 1, int((time.monotonic() - start_s) / period_s))
+        timing.deadline_misses += following - period - 1
+        period = following
     timing.duration_s = time.monotonic() - start_s
     return timing
 

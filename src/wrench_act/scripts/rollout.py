@@ -46,6 +46,8 @@ class RolloutConfig:
     # Torch intra-op threads for inference; 1 leaves the other core to the 50 Hz loop on a 2-core machine. None:
     # torch's default.
     torch_threads: int | None = 1
+    # Infer in a process of its own (no GIL shared with the 50 Hz loop); false: in this process (a debugger).
+    policy_process: bool = True
     play_sounds: bool = False
     # Per-episode loop timing (deadline misses, stale steps, action age, re-inference rate) as JSON; None: logged only.
     timing_log_path: str | None = None
@@ -82,12 +84,13 @@ def rollout(cfg: RolloutConfig):
     from lerobot.utils.utils import log_say
 
     from wrench_act.rollout.loop import run_episode
-    from wrench_act.rollout.policy import PolicyChunks
+    from wrench_act.rollout.policy import PolicyChunks, PolicyProcess
     from wrench_act.rollout.schedule import make_schedule
 
     # Policy first: a bad --policy.path fails before the robot moves.
     robot = make_robot_from_config(cfg.robot)
-    predictor = PolicyChunks(cfg.policy, cfg.device, cfg.dataset.single_task, robot.name, cfg.torch_threads)
+    predictor_type = PolicyProcess if cfg.policy_process else PolicyChunks
+    predictor = predictor_type(cfg.policy, cfg.device, cfg.dataset.single_task, robot.name, cfg.torch_threads)
     use_video = cfg.dataset.video
     features = {
         **hw_to_dataset_features(robot.action_features, "action", use_video),
@@ -141,6 +144,8 @@ def rollout(cfg: RolloutConfig):
                     _reset_phase(robot, cfg, dataset.num_episodes, events)
     finally:
         schedule.close()
+        if isinstance(predictor, PolicyProcess):
+            predictor.close()
         dataset.finalize()
         if robot.is_connected:
             robot.disconnect()

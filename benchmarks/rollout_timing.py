@@ -1,0 +1,81 @@
+"""Rollout loop timing per inference schedule: `wrench-act-rollout` on the twin (wall clock), three cameras.
+
+For each image size a small `wrench_act` policy is trained for 2 steps on 2 scripted demonstrations (timing does
+not depend on the weights), then one rollout episode runs per schedule: sync at 50 Hz (one action per inference),
+sync at 5 Hz (10 actions per inference, "chunked"), ACT temporal ensembling, and async. Reported per run: control
+deadline misses (and how many of them the loop slept on time and was woken late or preempted), stale steps,
+action age p50 / p99 and the re-inference rate.
+
+    MUJOCO_GL=egl .venv/bin/python benchmarks/rollout_timing.py [--seconds 10] [--out results/rollout_timing.json]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+ROOT = Path(__file__).resolve().parents[1]
+SIZES = ((96, 128), (240, 320))
+SCHEDULES = {
+    "sync_50hz": ["--inference.mode=sync", "--inference.inference_hz=50"],
+    "chunked_10_per_inference": ["--inference.mode=sync", "--inference.inference_hz=5"],
+    "ensemble": ["--inference.mode=ensemble"],
+    "async": ["--inference.mode=async"],
+}
+ENV = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+
+
+def run(cmd: list[str], log: Path) -> None:
+    with log.open("w") as f:
+        proc = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, env=ENV, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd[0]} failed: {log.read_text()[-3000:]}")
+
+
+def policy_for(height: int, width: int, tmp: Path) -> Path:
+    data, train = tmp / f"data_{height}", tmp / f"train_{height}"
+    run([str(BIN / "wrench-act-generate"), "--repo-id", "local/peg", "--root", str(data), "--num-episodes", "2",
+         "--camera-height", str(height), "--camera-width", str(width)], tmp / f"generate_{height}.log")
+    run([str(BIN / "lerobot-train"), f"--config_path={ROOT / 'configs' / 'train_wrench_act_cpu_smoke.json'}",
+         "--dataset.repo_id=local/peg", f"--dataset.root={data}", "--steps=2", "--save_freq=2", "--batch_size=2",
+         f"--output_dir={train}"], tmp / f"train_{height}.log")
+    return train / "checkpoints" / "last" / "pretrained_model"
+
+
+def rollout(policy: Path, height: int, width: int, schedule: list[str], seconds: float, tmp: Path) -> dict:
+    timing = tmp / "timing.json"
+    root = tmp / f"rollout_{height}_{len(list(tmp.iterdir()))}"
+    run([str(BIN / "wrench-act-rollout"), "--robot.type=ur5e_follower", f"--robot.camera_height={height}",
+         f"--robot.camera_width={width}", f"--policy.path={policy}", "--dataset.repo_id=local/rollout_bench",
+         f"--dataset.root={root}", "--dataset.fps=50", "--dataset.num_episodes=1",
+         f"--dataset.episode_time_s={seconds}", "--dataset.single_task=Insert the peg into the hole.",
+         "--dataset.push_to_hub=false", f"--timing_log_path={timing}", *schedule], tmp / "rollout.log")
+    return json.loads(timing.read_text())["episodes"][0]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--out", type=Path, default=None)
+    a = parser.parse_args()
+    results: dict = {"machine": f"{os.cpu_count()} CPUs", "episode_s": a.seconds}
+    with tempfile.TemporaryDirectory() as tmp_dir:
+        tmp = Path(tmp_dir)
+        for height, width in SIZES:
+            policy = policy_for(height, width, tmp)
+            for name, schedule in SCHEDULES.items():
+                results[f"{height}x{width}_{name}"] = rollout(policy, height, width, schedule, a.seconds, tmp)
+                print(name, height, width, json.dumps(results[f"{height}x{width}_{name}"]), flush=True)
+    text = json.dumps(results, indent=2)
+    print(text)
+    if a.out is not None:
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,145 @@
+"""`wrench-act-rollout`: a trained checkpoint on `ur5e_follower` at 50 Hz, on the twin and on the real-arm driver
+against `wrench-act-fake-ur`, and the rollout loop's safety when the policy stalls."""
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.cli import run_cli
+from tests.fake_ur import dashboard, fake_ur
+from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+
+pytestmark = pytest.mark.slow
+
+HEIGHT, WIDTH = 32, 48
+FAKE_HOST = "127.0.0.81"
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A wrench_act policy trained for 2 steps on 2 scripted demonstrations (its actions are what it learned in 2
+    steps; the rollout's mechanics are what these tests pin)."""
+    tmp = tmp_path_factory.mktemp("policy")
+    proc = run_cli(
+        "wrench-act-generate", "--repo-id=local/peg", f"--root={tmp / 'data'}", "--num-episodes=2",
+        f"--camera-height={HEIGHT}", f"--camera-width={WIDTH}",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    proc = run_cli(
+        "lerobot-train", f"--config_path={CONFIGS / 'train_wrench_act_cpu_smoke.json'}",
+        "--dataset.repo_id=local/peg", f"--dataset.root={tmp / 'data'}", "--steps=2", "--save_freq=2",
+        "--batch_size=2", f"--output_dir={tmp / 'train'}",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    return tmp / "train" / "checkpoints" / "last" / "pretrained_model"
+
+
+def rollout_args(checkpoint: Path, root: Path, timing: Path, episodes: int, seconds: float) -> list[str]:
+    return [
+        "--robot.type=ur5e_follower", f"--robot.camera_height={HEIGHT}", f"--robot.camera_width={WIDTH}",
+        f"--policy.path={checkpoint}", "--dataset.repo_id=local/rollout_peg", f"--dataset.root={root}",
+        "--dataset.fps=50", f"--dataset.num_episodes={episodes}", f"--dataset.episode_time_s={seconds}",
+        "--dataset.single_task=Insert the peg into the hole.", "--dataset.push_to_hub=false",
+        "--dataset.rgb_encoder.vcodec=h264", f"--timing_log_path={timing}",
+    ]
+
+
+def assert_rollout_dataset(root: Path, episodes: int, frames: int) -> None:
+    from lerobot.datasets import LeRobotDataset
+
+    ds = LeRobotDataset("local/rollout_peg", root=root)
+    assert ds.num_episodes == episodes
+    assert ds.meta.features["action"]["names"] == list(WRENCH_ACTION_NAMES)
+    assert ds.meta.features["observation.state"]["names"] == list(STATE_NAMES)
+    for name in CAMERA_NAMES:
+        assert ds.meta.features[f"observation.images.{name}"]["shape"] == (HEIGHT, WIDTH, 3)
+    assert ds.num_frames == frames, "one frame per control period served"
+    actions = np.stack([ds[i]["action"].numpy() for i in range(0, ds.num_frames, 5)])
+    assert np.isfinite(actions).all()
+    assert np.abs(actions[:, :6]).max() > 0.0, "the policy's wrenches were recorded, not only released steps"
+
+
+def test_rollout_on_the_twin_records_a_dataset_of_the_policy_s_actions(checkpoint: Path, tmp_path: Path) -> None:
+    timing = tmp_path / "timing.json"
+    proc = run_cli("wrench-act-rollout", *rollout_args(checkpoint, tmp_path / "rollout", timing, 2, 1.0),
+                   "--inference.mode=async")
+    assert proc.returncode == 0, proc.stdout[-4000:]
+    assert "Traceback" not in proc.stdout
+
+    episodes = json.loads(timing.read_text())["episodes"]
+    assert len(episodes) == 2, episodes
+    # 1 s at 50 Hz: 50 periods, each served (one frame) or counted missed (an overloaded 2-core VM skips some).
+    assert all(e["steps"] + e["deadline_misses"] >= 50 and e["steps"] >= 25 for e in episodes), episodes
+    assert all(e["reinference_hz"] > 0.0 for e in episodes), episodes
+    assert_rollout_dataset(tmp_path / "rollout", episodes=2, frames=sum(e["steps"] for e in episodes))
+
+
+def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoint: Path, tmp_path: Path) -> None:
+    """The same command on `--robot.backend=ur_rtde`: the unmodified ur_rtde wheel, the driver process, the fake's
+    cameras; at the end force mode is stopped on the controller."""
+    robot = json.loads((CONFIGS / "record_fake_pair.json").read_text())["robot"]  # the shipped fake-pair robot
+    robot.update(robot_ip=FAKE_HOST, camera_height=HEIGHT, camera_width=WIDTH)
+    for camera in robot["cameras"].values():
+        camera.update(host=FAKE_HOST, width=WIDTH, height=HEIGHT)
+    # The fake, the rollout, its policy process and the encoder share 2 cores: loose dead-man limits.
+    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0}
+    config_path = tmp_path / "rollout_fake.json"
+    config_path.write_text(json.dumps({"robot": robot}))
+    with fake_ur(FAKE_HOST, tmp_path / "fake_ur.log", "--camera-width", str(WIDTH)):
+        args = [a for a in rollout_args(checkpoint, tmp_path / "rollout", tmp_path / "timing.json", 1, 1.0)
+                if not a.startswith(("--robot.type", "--robot.camera"))]
+        proc = run_cli("wrench-act-rollout", f"--config_path={config_path}", *args, "--inference.mode=async")
+        status = dashboard(FAKE_HOST, "fake status")
+    assert proc.returncode == 0, proc.stdout[-4000:]
+    (episode,) = json.loads((tmp_path / "timing.json").read_text())["episodes"]
+    assert_rollout_dataset(tmp_path / "rollout", episodes=1, frames=episode["steps"])
+    assert "motion force" not in status, f"force mode outlived the rollout: {status}"
+
+
+def test_stalled_policy_releases_the_arm_to_zero_wrench_plus_damping(make_follower) -> None:
+    """The stand-in policy pushes 5 N along +x, then stalls 1 s on its 4th inference: with a 0.2 s age limit the
+    loop releases the arm, so force mode gets only the damping -Kd xdot (braking, opposite to the motion), and the
+    recorded action of each released step is zero wrench."""
+    from lerobot.utils.feature_utils import hw_to_dataset_features
+
+    from wrench_act.rollout.loop import run_episode
+    from wrench_act.rollout.schedule import AsyncSchedule, InferenceSchedule
+    from wrench_act.sim.config_twin import TwinPhysics
+
+    calls = {"n": 0}
+
+    def push_then_stall(observation) -> np.ndarray:
+        calls["n"] += 1
+        time.sleep(1.0 if calls["n"] == 4 else 0.03)
+        chunk = np.zeros((50, 7))
+        chunk[:, 0] = 5.0
+        return chunk
+
+    robot = make_follower(cameras=True, twin_physics=TwinPhysics(clock="wall"))
+    features = {
+        **hw_to_dataset_features(robot.action_features, "action", True),
+        **hw_to_dataset_features(robot.observation_features, "observation", True),
+    }
+    frames: list[tuple[float, float, float]] = []
+
+    def on_frame(frame: dict) -> None:
+        state = robot.arm.read_state()
+        frames.append((float(frame["action"][0]), float(state.commanded_wrench[0]), float(state.tcp_twist[0])))
+
+    schedule = AsyncSchedule(push_then_stall, InferenceSchedule(mode="async", max_action_age_s=0.2), time.monotonic)
+    try:
+        timing = run_episode(robot, schedule, features, 50.0, 1.5, on_frame=on_frame)
+    finally:
+        schedule.close()
+
+    assert timing.stale_steps >= 20, timing.summary()
+    released = [f for f in frames if f[0] == 0.0][5:]  # a few steps in: the arm is braking
+    assert released, frames
+    kd = robot.config.wrench_law.kd_linear_ns_m[0]
+    for action_fx, commanded_fx, vx in released:
+        assert commanded_fx == pytest.approx(-kd * vx, abs=0.05), (commanded_fx, vx)
+    assert any(vx > 1e-3 for *_, vx in released), "the 5 N push had the arm moving when the policy stalled"
