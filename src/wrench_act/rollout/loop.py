@@ -64,9 +64,10 @@ def run_episode(
     period_s = 1.0 / control_hz
     action_names = list(robot.action_features)
     timing = EpisodeTiming()
+    periods = math.ceil(duration_s * control_hz - 1e-9)
     start_s = time.monotonic()
     period = 0
-    while start_s + period * period_s < start_s + duration_s:
+    while period < periods:
         if events is not None and (events.get("exit_early") or events.get("stop_recording")):
             break
         due_s = start_s + period * period_s
@@ -99,7 +100,7 @@ def run_episode(
             timing.machine_stalls += int(remaining_s > 0.0 and woke_s > due_s + period_s / 2)
         # The next period not yet over; the ones in between are missed.
         following = max(period + 1, int((time.monotonic() - start_s) / period_s))
-        timing.deadline_misses += following - period - 1
+        timing.deadline_misses += min(following, periods) - period - 1
         period = following
     timing.duration_s = time.monotonic() - start_s
     return timing
