@@ -109,7 +109,58 @@ def test_rerunning_with_more_episodes_resumes_with_the_next_seeds(generated: Pat
 
 def test_resuming_with_another_seed_is_refused(generated: Path) -> None:
     proc = run_cli("wrench-act-generate", "--repo-id=local/gen_test", f"--root={generated}", "--seed=99")
-    assert proc.returncode != 0 and "cannot be resumed" in proc.stdout
+    assert proc.returncode == 2 and "cannot be resumed" in proc.stdout.splitlines()[-1]
+    assert "Traceback" not in proc.stdout
+
+
+def _episodes(root: Path) -> list[dict[str, np.ndarray]]:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    table = LeRobotDataset("local/gen_test", root=root).hf_dataset.with_format("numpy")
+    index = np.asarray(table["episode_index"])
+    return [
+        {key: np.stack(table[key])[index == e] for key in ("action", "observation.state")}
+        for e in np.unique(index)
+    ]
+
+
+def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrupted_dataset(tmp_path: Path) -> None:
+    """SIGINT while the second episode is being written; the rerun resumes, and the dataset equals, episode for
+    episode, one generated without the interruption."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    args = ["--repo-id=local/gen_test", "--num-episodes=3", "--seed=20", f"--camera-height={H}",
+            f"--camera-width={W}", "--vcodec=h264"]
+    reference = run_cli("wrench-act-generate", f"--root={tmp_path / 'reference'}", *args)
+    assert reference.returncode == 0, reference.stdout[-3000:]
+
+    root = tmp_path / "interrupted"
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    proc = subprocess.Popen([str(BIN / "wrench-act-generate"), f"--root={root}", *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    progress = root / "meta" / "wrench_act_generation.json"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if progress.exists() and len(json.loads(progress.read_text() or "{}").get("attempts", [])) >= 1:
+            break
+        time.sleep(0.05)
+    time.sleep(0.3)  # into the second episode
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=60)
+    assert proc.returncode != 0, "the interruption should end the run"
+    kept = json.loads(progress.read_text())
+    assert 1 <= len(kept["attempts"]) < 3, kept
+
+    resumed = run_cli("wrench-act-generate", f"--root={root}", *args)
+    assert resumed.returncode == 0, resumed.stdout[-3000:]
+    expected, got = _episodes(tmp_path / "reference"), _episodes(root)
+    assert len(got) == len(expected) == 3
+    for e, (a, b) in enumerate(zip(expected, got, strict=True)):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=f"episode {e} {key}")
 
 
 def test_generator_cli_is_installed() -> None:

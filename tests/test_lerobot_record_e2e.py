@@ -159,6 +159,41 @@ def test_link_lost_mid_episode_stops_with_clear_error_and_keeps_saved_episodes(t
     assert ds[ds.num_frames - 1]["episode_index"].item() == 0
 
 
+def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(tmp_path: Path) -> None:
+    """SIGINT (Ctrl-C) during episode 2: LeRobot's own shutdown disconnects the robot (force mode stopped) and
+    finalizes the dataset; episode 1 stays readable by stock LeRobotDataset."""
+    import os
+    import signal
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root, log = tmp_path / "dataset", tmp_path / "record.log"
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [str(BIN / "lerobot-record"), *_record_args(root, "local/peg_ctrl_c", "--dataset.num_episodes=3")],
+            stdout=out, stderr=subprocess.STDOUT, env=env,
+        )
+        try:
+            deadline = time.monotonic() + 180
+            while "Recording episode 1" not in log.read_text():
+                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()[-3000:]
+                time.sleep(0.1)
+            time.sleep(1.0)  # into episode 2
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    text = log.read_text()
+
+    assert "force mode stopped" in text, text[-3000:]
+    ds = LeRobotDataset("local/peg_ctrl_c", root=root)
+    assert ds.num_episodes == 1
+    assert ds[ds.num_frames - 1]["episode_index"].item() == 0
+
+
 def test_vr_teleop_records_a_pose_action_dataset(tmp_path: Path) -> None:
     root = tmp_path / "vr"
     proc = run_cli(

@@ -7,6 +7,7 @@ from lerobot.configs.types import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.choices import ActionSpace
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, action_names
@@ -28,7 +29,7 @@ class WrenchActSimEnvConfig(EnvConfig):
 
     task: str | None = "peg_insertion"
     fps: int = 50
-    action_space: str = "wrench"
+    action_space: ActionSpace = "wrench"
     camera_height: int = 240
     camera_width: int = 320
     # Camera whose image `render()` returns for lerobot-eval's videos.

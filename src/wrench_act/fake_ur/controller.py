@@ -251,6 +251,7 @@ class FakeURController:
             twin.forward()
             return {
                 "episode": twin.episode_index,
+                "scene_seed": twin.scene_seed,
                 "time_s": twin.time_s,
                 "tcp_pose": twin.tcp_pose().tolist(),
                 "tcp_twist": twin.tcp_twist().tolist(),

@@ -126,7 +126,7 @@ class ScriptedPerson:
             return
         if state["episode"] != self._episode:
             self._episode, self._success_since_s = state["episode"], None
-            self.operator.reset()
+            self.operator.new_episode(state.get("scene_seed"))
         goal = {k: np.asarray(v) for k, v in state["goal"].items()}
         obs = OperatorInput(
             time_s=state["time_s"],

@@ -5,7 +5,6 @@ argmin). Observations, videos and episodes are copied unchanged with LeRobot's o
 is replaced, with the other space's names. `meta/wrench_act_conversion.json` records how the dataset was made.
 """
 
-import argparse
 import dataclasses
 import json
 import shutil
@@ -26,7 +25,9 @@ def _space_of(names: list[str]) -> str:
         return "wrench"
     if names == list(POSE_ACTION_NAMES):
         return "pose"
-    raise ValueError(f"action names {names} are neither {list(WRENCH_ACTION_NAMES)} nor {list(POSE_ACTION_NAMES)}")
+    from wrench_act.scripts.cli_args import InputError
+
+    raise InputError(f"action names {names} are neither {list(WRENCH_ACTION_NAMES)} nor {list(POSE_ACTION_NAMES)}")
 
 
 def convert_actions(
@@ -101,16 +102,18 @@ def convert_dataset(
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(prog="wrench-act-convert", description=__doc__.splitlines()[0])
+    from wrench_act.scripts.cli_args import CliParser, dataset_dir, new_dir, positive_float, run
+
+    p = CliParser(prog="wrench-act-convert", description=__doc__.splitlines()[0])
     p.add_argument("--src-repo-id", required=True)
-    p.add_argument("--src-root", required=True, type=Path)
+    p.add_argument("--src-root", required=True, type=dataset_dir, help="a local dataset folder (never the hub)")
     p.add_argument("--dst-repo-id", required=True)
-    p.add_argument("--dst-root", required=True, type=Path)
+    p.add_argument("--dst-root", required=True, type=new_dir, help="a new folder")
     d = ImpedanceGains()
-    p.add_argument("--kp-linear", type=float, default=d.kp_linear_n_m[0], help="N/m, all three axes")
-    p.add_argument("--kp-angular", type=float, default=d.kp_angular_nm_rad[0], help="Nm/rad")
-    p.add_argument("--kd-linear", type=float, default=d.kd_linear_ns_m[0], help="Ns/m")
-    p.add_argument("--kd-angular", type=float, default=d.kd_angular_nms_rad[0], help="Nms/rad")
+    p.add_argument("--kp-linear", type=positive_float, default=d.kp_linear_n_m[0], help="N/m, all three axes")
+    p.add_argument("--kp-angular", type=positive_float, default=d.kp_angular_nm_rad[0], help="Nm/rad")
+    p.add_argument("--kd-linear", type=positive_float, default=d.kd_linear_ns_m[0], help="Ns/m")
+    p.add_argument("--kd-angular", type=positive_float, default=d.kd_angular_nms_rad[0], help="Nms/rad")
     p.add_argument(
         "--no-law-damping",
         action="store_true",
@@ -119,8 +122,12 @@ def main(argv: list[str] | None = None) -> None:
     a = p.parse_args(argv)
     gains = ImpedanceGains((a.kp_linear,) * 3, (a.kp_angular,) * 3, (a.kd_linear,) * 3, (a.kd_angular,) * 3)
     law = None if a.no_law_damping else WrenchLawGains()
-    root = convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, gains, law)
-    print(f"converted dataset: {root}")
+    run(
+        "wrench-act-convert",
+        lambda: print(
+            f"converted dataset: {convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, gains, law)}"
+        ),
+    )
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 from wrench_act.package_files import packaged_config
+from wrench_act.scripts.cli_args import InputError, run
 from wrench_act.scripts.generate import GenerateConfig, generate
 from wrench_act.stats import wilson_interval
 
@@ -52,35 +53,53 @@ def _trained_steps(checkpoint: Path) -> int:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="wrench-act-demo", description=__doc__.splitlines()[0])
-    p.add_argument("--output-dir", type=Path, default=Path("outputs/demo"))
-    p.add_argument("--task", default="peg_insertion")
-    p.add_argument("--episodes", type=int, default=50, help="scripted demonstrations to generate")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--camera-height", type=int, default=96)
-    p.add_argument("--camera-width", type=int, default=128)
+    from wrench_act.scripts.cli_args import CliParser, existing_file, non_negative_int, output_dir, positive_int
+    from wrench_act.sim.operators import OPERATORS
+
+    p = CliParser(prog="wrench-act-demo", description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--output-dir",
+        type=output_dir("dataset"),
+        default=Path("outputs/demo"),
+        help="new, empty, or an earlier demo's folder (its dataset is resumed)",
+    )
+    p.add_argument("--task", default="peg_insertion", choices=sorted(OPERATORS))
+    p.add_argument("--episodes", type=positive_int, default=50, help="scripted demonstrations to generate")
+    p.add_argument("--seed", type=non_negative_int, default=0)
+    p.add_argument("--camera-height", type=positive_int, default=96)
+    p.add_argument("--camera-width", type=positive_int, default=128)
     p.add_argument(
         "--train-config",
-        type=Path,
+        type=existing_file,
         default=packaged_config("train_wrench_act_cpu_smoke.json"),
         help="a lerobot-train config (default: the packaged CPU config, configs/train_wrench_act_cpu_smoke.json)",
     )
-    p.add_argument("--train-steps", type=int, default=600)
-    p.add_argument("--batch-size", type=int, default=8)
-    p.add_argument("--device", default="auto", help="cpu, cuda or auto")
-    p.add_argument("--eval-episodes", type=int, default=20)
-    p.add_argument("--eval-seed", type=int, default=100_000, help="evaluation scenes never seen in training")
+    p.add_argument("--train-steps", type=positive_int, default=600)
+    p.add_argument("--batch-size", type=positive_int, default=8)
+    p.add_argument("--device", default="auto", choices=("auto", "cpu", "cuda", "mps"), help="auto: cuda if present")
+    p.add_argument("--eval-episodes", type=positive_int, default=20)
+    p.add_argument(
+        "--eval-seed", type=non_negative_int, default=100_000, help="evaluation scenes never seen in training"
+    )
     p.add_argument(
         "--n-action-steps",
-        type=int,
+        type=positive_int,
         default=10,
         help="actions executed per inference at eval (1 = re-infer every 20 ms step as in the paper)",
     )
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    chunk_size = json.loads(args.train_config.read_text()).get("policy", {}).get("chunk_size", 100)
+    if args.n_action_steps > chunk_size:
+        p.error(f"argument --n-action-steps: {args.n_action_steps} exceeds the policy's chunk_size ({chunk_size})")
+    return args
 
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
+    run("wrench-act-demo", lambda: demo(args))
+
+
+def demo(args: argparse.Namespace) -> None:
     out = args.output_dir.resolve()
     out.mkdir(parents=True, exist_ok=True)
     device = _device(args.device)
@@ -111,7 +130,7 @@ def main(argv: list[str] | None = None) -> None:
     if checkpoint.exists():
         trained_steps = _trained_steps(checkpoint)
         if trained_steps != args.train_steps:
-            raise SystemExit(
+            raise InputError(
                 f"{train_dir} holds a policy trained for {trained_steps} steps, not the {args.train_steps} asked for; "
                 "pass another --output-dir (the dataset can be copied there and is resumed) or delete that folder"
             )

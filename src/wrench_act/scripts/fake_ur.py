@@ -17,18 +17,21 @@ from wrench_act.sim.tasks import TASKS
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="wrench-act-fake-ur", description=__doc__.splitlines()[0])
-    p.add_argument("--host", default="127.0.0.1", help="loopback address to serve on (127.x.x.x)")
+    from wrench_act.scripts.cli_args import CliParser, loopback_host, non_negative_int, positive_int
+
+    p = CliParser(prog="wrench-act-fake-ur", description=__doc__.splitlines()[0])
+    p.add_argument("--host", default="127.0.0.1", type=loopback_host, help="loopback address to serve on (127.x.x.x)")
     p.add_argument("--role", default="follower", choices=("follower", "leader"))
     p.add_argument("--task", default="peg_insertion", choices=sorted(TASKS))
     p.add_argument(
         "--follower-host",
         default=None,
+        type=loopback_host,
         help="leader only: the follower fake whose scene the scripted person at the handle watches",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the first episode's scene")
-    p.add_argument("--camera-height", type=int, default=240, help="camera images (pixels)")
-    p.add_argument("--camera-width", type=int, default=320)
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the first episode's scene")
+    p.add_argument("--camera-height", type=positive_int, default=240, help="camera images (pixels)")
+    p.add_argument("--camera-width", type=positive_int, default=320)
     p.add_argument(
         "--send",
         metavar="COMMAND",

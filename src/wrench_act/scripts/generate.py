@@ -6,7 +6,6 @@ wall-clock pacing: the twin runs in lockstep, so the data equal a paced recordin
 command with more episodes and it continues where it stopped (attempt k always uses seed + k).
 """
 
-import argparse
 import dataclasses
 import json
 import logging
@@ -17,6 +16,7 @@ from pathlib import Path
 
 from wrench_act.ffmpeg_log import quiet_ffmpeg_info
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.scripts.cli_args import InputError
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
@@ -86,11 +86,11 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
         wanted = {"task": cfg.task, "fps": cfg.fps, "seed": cfg.seed, "style": cfg.style}
         found = {key: state.get(key, "bilateral" if key == "style" else None) for key in wanted}
         if found != wanted:
-            raise ValueError(f"{cfg.root} was generated with {found}; it cannot be resumed with {wanted}")
+            raise InputError(f"--root {cfg.root} was generated with {found}; it cannot be resumed with {wanted}")
         dataset = LeRobotDataset.resume(cfg.repo_id, root=cfg.root, rgb_encoder=encoder, streaming_encoding=True)
         return dataset, state
-    if cfg.root.exists():
-        raise FileExistsError(f"{cfg.root} exists but was not made by wrench-act-generate; choose another --root")
+    if cfg.root.exists() and any(cfg.root.iterdir()):
+        raise InputError(f"--root {cfg.root} holds something else (not made by wrench-act-generate); choose another")
     dataset = LeRobotDataset.create(
         cfg.repo_id,
         cfg.fps,
@@ -164,9 +164,10 @@ def generate(cfg: GenerateConfig) -> Path:
     else:
         teleop = UR5eVRPose(UR5eVRPoseConfig(task=cfg.task, seed=cfg.seed, twin_id=twin_id))
     dataset, state = _open_dataset(cfg, robot)
+    progress_path = cfg.root / "meta" / PROGRESS_FILE
+    progress_path.write_text(json.dumps(state, indent=1))  # from now on the folder is ours, and resumable
     teleop.connect()
     robot.connect()
-    progress_path = cfg.root / "meta" / PROGRESS_FILE
     t0, sim_s = time.perf_counter(), 0.0
     bar = tqdm(
         total=cfg.num_episodes,
@@ -206,20 +207,32 @@ def generate(cfg: GenerateConfig) -> Path:
 
 
 def parse_args(argv: list[str] | None = None) -> GenerateConfig:
-    p = argparse.ArgumentParser(prog="wrench-act-generate", description=__doc__.splitlines()[0])
+    from lerobot.configs.video import VALID_VIDEO_CODECS
+
+    from wrench_act.scripts.cli_args import CliParser, non_negative_int, output_dir, positive_int
+    from wrench_act.sim.operators import OPERATORS, VR_OPERATORS
+
+    p = CliParser(prog="wrench-act-generate", description=__doc__.splitlines()[0])
     p.add_argument("--repo-id", required=True, help="dataset repo id, e.g. local/peg_insertion_bilateral")
-    p.add_argument("--root", required=True, type=Path, help="dataset directory (created, or resumed)")
-    p.add_argument("--task", default=GenerateConfig.task)
+    p.add_argument(
+        "--root",
+        required=True,
+        type=output_dir(f"meta/{PROGRESS_FILE}"),
+        help="dataset directory (created, or resumed when an earlier run of this command made it)",
+    )
+    p.add_argument("--task", default=GenerateConfig.task, choices=sorted(OPERATORS))
     p.add_argument("--style", default=GenerateConfig.style, choices=STYLES)
-    p.add_argument("--num-episodes", type=int, default=GenerateConfig.num_episodes)
-    p.add_argument("--seed", type=int, default=GenerateConfig.seed)
-    p.add_argument("--camera-height", type=int, default=GenerateConfig.camera_height)
-    p.add_argument("--camera-width", type=int, default=GenerateConfig.camera_width)
-    p.add_argument("--vcodec", default=GenerateConfig.vcodec)
+    p.add_argument("--num-episodes", type=positive_int, default=GenerateConfig.num_episodes)
+    p.add_argument("--seed", type=non_negative_int, default=GenerateConfig.seed)
+    p.add_argument("--camera-height", type=positive_int, default=GenerateConfig.camera_height)
+    p.add_argument("--camera-width", type=positive_int, default=GenerateConfig.camera_width)
+    p.add_argument("--vcodec", default=GenerateConfig.vcodec, choices=sorted(VALID_VIDEO_CODECS | {"av1"}))
     p.add_argument("--keep-failures", action="store_true")
     p.add_argument("--push-to-hub", action="store_true")
     p.add_argument("--private", action="store_true")
     a = p.parse_args(argv)
+    if a.style == "vr" and a.task not in VR_OPERATORS:
+        p.error(f"argument --task: no VR operator for {a.task!r} (with --style vr choose from {sorted(VR_OPERATORS)})")
     return GenerateConfig(
         repo_id=a.repo_id,
         root=a.root,
@@ -237,10 +250,11 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
 
 
 def main(argv: list[str] | None = None) -> None:
+    from wrench_act.scripts.cli_args import run
+
     logging.basicConfig(level=logging.INFO)
     cfg = parse_args(argv)
-    root = generate(cfg)
-    print(f"dataset: {root}")
+    run("wrench-act-generate", lambda: print(f"dataset: {generate(cfg)}"))
 
 
 if __name__ == "__main__":

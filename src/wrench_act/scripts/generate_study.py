@@ -218,16 +218,20 @@ def format_report(report: dict) -> str:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="wrench-act-generate-study", description=__doc__.splitlines()[0])
-    p.add_argument("--root", type=Path, default=Path("data/study"), help="one sub-directory per dataset")
+    from wrench_act.scripts.cli_args import CliParser, non_negative_int, output_dir, positive_int
+
+    p = CliParser(prog="wrench-act-generate-study", description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--root", type=output_dir(REPORT_FILE), default=Path("data/study"), help="one sub-directory per dataset"
+    )
     p.add_argument("--repo-prefix", default="local/wrench_act_", help="repo id = prefix + <task>_<style>")
-    p.add_argument("--num-episodes", type=int, default=200, help="per task and style (the paper: 200-300)")
+    p.add_argument("--num-episodes", type=positive_int, default=200, help="per task and style (the paper: 200-300)")
     p.add_argument("--tasks", nargs="+", default=list(TRAINING_TASKS), choices=list(TRAINING_TASKS))
     p.add_argument("--styles", nargs="+", default=list(STYLES), choices=list(STYLES))
-    p.add_argument("--seed", type=int, default=GenerateConfig.seed)
-    p.add_argument("--jobs", type=int, default=2, help="datasets generated side by side (about one per core)")
-    p.add_argument("--camera-height", type=int, default=GenerateConfig.camera_height)
-    p.add_argument("--camera-width", type=int, default=GenerateConfig.camera_width)
+    p.add_argument("--seed", type=non_negative_int, default=GenerateConfig.seed)
+    p.add_argument("--jobs", type=positive_int, default=2, help="datasets generated side by side (about one per core)")
+    p.add_argument("--camera-height", type=positive_int, default=GenerateConfig.camera_height)
+    p.add_argument("--camera-width", type=positive_int, default=GenerateConfig.camera_width)
     p.add_argument("--vcodec", default=GenerateConfig.vcodec)
     p.add_argument("--convert", action="store_true", help="also convert every dataset to the other action space")
     p.add_argument("--push-to-hub", action="store_true", help="push each dataset once it is complete")

@@ -21,6 +21,8 @@ events. Every exit path disconnects the robot (force mode stopped) and finalizes
 
 import json
 import logging
+import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,14 +33,22 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.robots import RobotConfig
 
 from wrench_act.rollout.schedule import InferenceSchedule
+from wrench_act.scripts.cli_args import DEBUG_ENV, USAGE_ERROR
 
 logger = logging.getLogger(__name__)
 
 
 @dataclass
+class RolloutDatasetConfig(DatasetRecordConfig):
+    """LeRobot's recording settings, at this robot's 50 Hz control rate by default."""
+
+    fps: int = 50
+
+
+@dataclass
 class RolloutConfig:
     robot: RobotConfig
-    dataset: DatasetRecordConfig
+    dataset: RolloutDatasetConfig
     # Loaded from --policy.path (a lerobot-train `pretrained_model` folder); its fields can be overridden.
     policy: PreTrainedConfig | None = None
     inference: InferenceSchedule = field(default_factory=InferenceSchedule)
@@ -53,7 +63,19 @@ class RolloutConfig:
     timing_log_path: str | None = None
 
     def __post_init__(self) -> None:
+        if self.dataset.num_episodes <= 0 or self.dataset.episode_time_s <= 0:
+            raise ValueError(
+                f"--dataset.num_episodes ({self.dataset.num_episodes}) and --dataset.episode_time_s "
+                f"({self.dataset.episode_time_s}) must be positive"
+            )
+        if self.dataset.fps != self.inference.control_hz:
+            raise ValueError(
+                f"--dataset.fps ({self.dataset.fps}) must equal --inference.control_hz ({self.inference.control_hz})"
+            )
         policy_path = parser.get_path_arg("policy")
+        if policy_path and policy_path.startswith(("/", ".", "~")) and not Path(policy_path).expanduser().is_dir():
+            # A local path, not a hub id (owner/name): never sent to the hub.
+            raise ValueError(f"--policy.path {policy_path}: no such folder (a lerobot-train pretrained_model folder)")
         if policy_path:
             overrides = parser.get_cli_overrides("policy") or []
             self.policy = PreTrainedConfig.from_pretrained(policy_path, cli_overrides=overrides)
@@ -62,10 +84,6 @@ class RolloutConfig:
             raise ValueError("--policy.path is required: a lerobot-train checkpoint's pretrained_model folder")
         if self.robot.type != "ur5e_follower":
             raise ValueError(f"wrench-act-rollout drives ur5e_follower, not {self.robot.type!r}")
-        if self.dataset.fps != self.inference.control_hz:
-            raise ValueError(
-                f"--dataset.fps ({self.dataset.fps}) must equal --inference.control_hz ({self.inference.control_hz})"
-            )
         if self.robot.backend == "twin" and self.robot.twin_physics.clock != "wall":
             logger.info("twin backend: simulated time follows the wall clock during a rollout")
             self.robot.twin_physics.clock = "wall"
@@ -75,8 +93,12 @@ class RolloutConfig:
         return ["policy"]
 
 
+_PARSED = {"config": False}  # set once draccus has built the config: errors before that are bad input
+
+
 @parser.wrap()
 def rollout(cfg: RolloutConfig):
+    _PARSED["config"] = True
     from lerobot.datasets import LeRobotDataset, VideoEncodingManager
     from lerobot.robots.utils import make_robot_from_config
     from lerobot.utils.feature_utils import hw_to_dataset_features
@@ -175,7 +197,17 @@ def main() -> None:
 
     init_logging()
     register_third_party_plugins()
-    rollout()
+    try:
+        rollout()
+    except Exception as exc:
+        if _PARSED["config"] or os.environ.get(DEBUG_ENV) == "1":
+            raise
+        # draccus wraps the config's own error in its "Couldn't instantiate class" line: report the root cause.
+        while exc.__cause__ is not None or exc.__context__ is not None:
+            exc = exc.__cause__ or exc.__context__
+        message = " ".join(str(exc).split())
+        sys.stderr.write(f"wrench-act-rollout: error: {message}\n")
+        raise SystemExit(USAGE_ERROR) from None
 
 
 if __name__ == "__main__":

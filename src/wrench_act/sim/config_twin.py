@@ -3,6 +3,7 @@
 from dataclasses import dataclass, field
 
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.choices import TwinClock
 from wrench_act.sim.force_mode_controller import AdmittanceParams
 
 
@@ -13,7 +14,7 @@ class TwinPhysics:
     # "lockstep": each command is held for `control_period_s` of simulated time, however long the caller takes
     # (recording, lerobot-eval). "wall": simulated time follows the wall clock, the held command running on while
     # the caller is slow, as a real arm does (rollouts, so timing means the same as on hardware).
-    clock: str = "lockstep"
+    clock: TwinClock = "lockstep"
     # Policy / teleoperation period (s): in lockstep each command is held for this long (50 Hz).
     control_period_s: float = 0.02
     # Force-mode inner loop period (s); one physics step per cycle, 500 Hz as on the UR5e.

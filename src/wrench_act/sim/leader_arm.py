@@ -12,6 +12,9 @@ from wrench_act.sim import registry
 from wrench_act.sim.follower_arm import TwinFollowerArm
 from wrench_act.sim.operators import OperatorInput, ScriptedOperator, make_operator
 
+# The handle sensor's noise stream is seeded apart from the scene's (seed + this), so the two never coincide.
+SENSOR_NOISE_SEED_OFFSET = 7919
+
 
 class TwinLeaderArm:
     """Simulated leader arm with a scripted person on its handle."""
@@ -33,7 +36,7 @@ class TwinLeaderArm:
 
     def connect(self) -> None:
         self.operator = make_operator(self.task, seed=self.seed)
-        self._rng = np.random.default_rng(self.seed + 7919)
+        self._rng = np.random.default_rng(self.seed + SENSOR_NOISE_SEED_OFFSET)
         registry.register_operator(self.twin_id)
 
     def follower(self) -> TwinFollowerArm:
@@ -56,7 +59,9 @@ class TwinLeaderArm:
         twin = follower.twin
         if twin.episode_index != self._episode:
             self._episode = twin.episode_index
-            self.operator.reset()
+            self.operator.new_episode(twin.scene_seed)
+            if twin.scene_seed is not None:
+                self._rng = np.random.default_rng(twin.scene_seed + SENSOR_NOISE_SEED_OFFSET)
         state = self._follower_state if self._follower_state is not None else follower.read_state()
         self._follower_state = None
         self._twist = state.tcp_twist

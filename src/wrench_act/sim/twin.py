@@ -48,6 +48,7 @@ class Ur5eTwin:
         )
         self._renderer: mujoco.Renderer | None = None
         self._rng = np.random.default_rng(config.seed)
+        self.scene_seed: int | None = config.seed  # the seed the current scene was drawn from
         self.episode_index = -1
         self.time_s = 0.0
 
@@ -90,6 +91,7 @@ class Ur5eTwin:
         """Start a new episode: home pose, objects randomised by the task, force mode re-entered at rest."""
         if seed is not None:
             self._rng = np.random.default_rng(seed)
+        self.scene_seed = seed  # None: the scene continued the previous episode's random stream
         self.episode_index += 1
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home_key_id)
         self.task.randomize(self.model, self.data, self._rng)

@@ -31,7 +31,7 @@ class TwinVRController:
         twin = follower.twin
         if twin.episode_index != self._episode:
             self._episode = twin.episode_index
-            self.operator.reset()
+            self.operator.new_episode(twin.scene_seed)
         state = follower.read_state()
         obs = OperatorInput(twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench, twin.goal())
         return self.operator.act(obs)

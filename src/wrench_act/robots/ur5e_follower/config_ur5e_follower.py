@@ -6,6 +6,7 @@ from lerobot.cameras import CameraConfig
 from lerobot.robots.config import RobotConfig
 
 from wrench_act.arm.interface import ForceModeSettings
+from wrench_act.choices import ActionSpace, Backend, TaskName
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
@@ -19,10 +20,10 @@ class UR5eFollowerConfig(RobotConfig):
     """The follower UR5e. The default backend is the MuJoCo twin: `--robot.type=ur5e_follower` moves no hardware."""
 
     # "twin" (MuJoCo) or "ur_rtde" (the real arm).
-    backend: str = "twin"
+    backend: Backend = "twin"
     # "wrench": the action is the TCP wrench (force mode + w_cmd = w_pred - Kd xdot). "pose": the action is a TCP
     # pose executed by the Cartesian impedance law on top of force mode (the VR-style baseline).
-    action_space: str = "wrench"
+    action_space: ActionSpace = "wrench"
     # Real arm only: controller IP, driver settings (watchdogs, payload, F/T zeroing) and the Robotiq URCap port
     # (None: no gripper).
     robot_ip: str = "192.168.1.102"
@@ -32,7 +33,7 @@ class UR5eFollowerConfig(RobotConfig):
     # (RealSense by serial number, OpenCV, or `wrench_act_fake_ur` for the fake controller). The twin renders its own.
     cameras: dict[str, CameraConfig] = field(default_factory=dict)
     # Twin only: the task scene, the first episode's seed and the pairing name a twin leader looks up.
-    task: str = "peg_insertion"
+    task: TaskName = "peg_insertion"
     seed: int = 0
     twin_id: str = "default"
     # Camera images (pixels) for `top`, `side` and `wrist`.

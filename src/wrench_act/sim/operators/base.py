@@ -26,6 +26,13 @@ class ScriptedOperator(abc.ABC):
         self.rng = np.random.default_rng(seed)
         self.reset()
 
+    def new_episode(self, scene_seed: int | None) -> None:
+        """Forget the previous episode; with the scene's seed, draw this episode's randomness from it, so that an
+        episode is the same whichever episodes came before it (a resumed generation equals an uninterrupted one)."""
+        if scene_seed is not None:
+            self.rng = np.random.default_rng(scene_seed)
+        self.reset()
+
     @abc.abstractmethod
     def reset(self) -> None:
         """Forget the previous episode."""

@@ -4,6 +4,8 @@ from dataclasses import dataclass
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
+from wrench_act.choices import Backend, TaskName
+
 
 @TeleoperatorConfig.register_subclass("ur5e_vr_pose")
 @dataclass
@@ -13,8 +15,8 @@ class UR5eVRPoseConfig(TeleoperatorConfig):
     On the twin a scripted person points the controller. A real headset backend (Meta Quest) is not built yet.
     """
 
-    backend: str = "twin"
-    task: str = "peg_insertion"
+    backend: Backend = "twin"
+    task: TaskName = "peg_insertion"
     seed: int = 0
     twin_id: str = "default"
 

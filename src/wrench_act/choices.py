@@ -1,0 +1,15 @@
+"""The closed sets a config field can take, as `Literal` types: draccus then checks a value on the command line
+and lists the choices in `--help` and in its error (`tests/test_choices.py` keeps them equal to the code's)."""
+
+from typing import Literal
+
+# Where an arm runs: the MuJoCo twin, or the real UR5e through the ur_rtde wheel (`backends.py`).
+Backend = Literal["twin", "ur_rtde"]
+# What the policy commands: the TCP wrench, or a TCP pose for the impedance baseline (`features.py`).
+ActionSpace = Literal["wrench", "pose"]
+# The twin's tasks (`sim/tasks/__init__.py`).
+TaskName = Literal[
+    "peg_insertion", "connector_insertion", "fuse_clipping", "fan_insertion", "pen_writing", "pen_writing_raised"
+]
+# How the twin's simulated time advances (`sim/config_twin.py`).
+TwinClock = Literal["lockstep", "wall"]

@@ -1,0 +1,73 @@
+"""Every `wrench-act-*` command refuses bad input before any work: exit status 2, the last line of its output
+names the argument, no traceback, no hub request, and no file created."""
+
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from tests.cli import BIN
+
+pytestmark = pytest.mark.slow
+
+G = ["--repo-id=local/x", "--root={tmp}/new"]
+C = ["--src-repo-id=local/a", "--src-root={tmp}/dataset", "--dst-repo-id=local/b", "--dst-root={tmp}/new"]
+R = [
+    "--robot.type=ur5e_follower", "--dataset.repo_id=local/rollout_x", "--dataset.root={tmp}/new",
+    "--dataset.single_task=x",
+]
+CASES = [
+    ("wrench-act-generate", [*G, "--task=bad"], "--task"),
+    ("wrench-act-generate", [*G, "--style=bad"], "--style"),
+    ("wrench-act-generate", [*G, "--num-episodes=-3"], "--num-episodes"),
+    ("wrench-act-generate", [*G, "--camera-height=0"], "--camera-height"),
+    ("wrench-act-generate", ["--repo-id=local/x", "--root={tmp}/other"], "--root"),
+    ("wrench-act-generate", ["--repo-id=local/x", "--root={tmp}/a_file/sub"], "--root"),
+    ("wrench-act-generate-study", ["--root={tmp}/new", "--num-episodes=0"], "--num-episodes"),
+    ("wrench-act-generate-study", ["--root={tmp}/new", "--jobs=0"], "--jobs"),
+    ("wrench-act-generate-study", ["--root={tmp}/new", "--tasks", "bad"], "--tasks"),
+    ("wrench-act-convert", [*C[:1], "--src-root=/nonexistent", *C[2:]], "--src-root"),
+    ("wrench-act-convert", [*C[:1], "--src-root={tmp}/other", *C[2:]], "--src-root"),
+    ("wrench-act-convert", [*C[:3], "--dst-root={tmp}/other"], "--dst-root"),
+    ("wrench-act-convert", [*C, "--kp-linear=-1"], "--kp-linear"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--episodes=0"], "--episodes"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--train-steps=0"], "--train-steps"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--eval-episodes=-1"], "--eval-episodes"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--n-action-steps=51"], "--n-action-steps"),
+    ("wrench-act-demo", ["--output-dir={tmp}/other"], "--output-dir"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--train-config=/nonexistent.json"], "--train-config"),
+    ("wrench-act-fake-ur", ["--host=10.0.0.1"], "--host"),
+    ("wrench-act-fake-ur", ["--camera-height=0"], "--camera-height"),
+    ("wrench-act-rollout", [*R, "--policy.path=/nonexistent"], "--policy.path"),
+    ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--inference.mode=bad"], "--inference.mode"),
+    ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--dataset.num_episodes=0"], "--dataset.num_episodes"),
+]
+
+
+def _snapshot(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+@pytest.mark.parametrize(("command", "args", "argument"), CASES, ids=[f"{c}{a[-1]}" for c, a, _ in CASES])
+def test_bad_input_is_one_line_naming_the_argument_with_exit_status_2(command, args, argument, tmp_path) -> None:
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("something else")
+    (tmp_path / "a_file").write_text("a file, not a folder")
+    (tmp_path / "dataset" / "meta").mkdir(parents=True)
+    (tmp_path / "dataset" / "meta" / "info.json").write_text("{}")
+    before = _snapshot(tmp_path)
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1", "MUJOCO_GL": "egl"}
+    env.pop("WRENCH_ACT_DEBUG", None)
+    proc = subprocess.run(
+        [str(BIN / command), *(a.format(tmp=tmp_path) for a in args)],
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=120,
+        check=False,
+    )
+    lines = [line for line in proc.stdout.splitlines() if line.strip()]
+
+    assert proc.returncode == 2, proc.stdout[-2000:]
+    assert lines and "error" in lines[-1] and argument in lines[-1], proc.stdout[-2000:]
+    assert "Traceback" not in proc.stdout
+    assert "huggingface.co" not in proc.stdout
+    assert _snapshot(tmp_path) == before, "bad input created files"
