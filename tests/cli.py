@@ -26,6 +26,13 @@ def run_cli(name: str, *args: str, timeout_s: float = 600.0, cwd: Path | None = 
     )
 
 
+def default_sigint() -> None:
+    """In a child before exec: SIGINT back to its default, so that Python raises KeyboardInterrupt on Ctrl-C. A
+    shell running a command in the background (as CI may run this suite) starts it with SIGINT ignored, and an
+    ignored disposition is inherited through fork and exec."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @contextmanager
 def serve(args: Sequence[str | Path], stop_timeout_s: float = 10.0, **popen_kwargs) -> Iterator[subprocess.Popen]:
     """Start a server `args` in its own session (process group); yield its `Popen`; then stop the whole group.

@@ -81,7 +81,10 @@ def test_host_killed_in_force_mode_makes_the_driver_process_stop_the_arm(fake) -
         host.wait(timeout=5.0)
 
         assert wait_for(lambda: fake_status()["motion"] in ("idle", "stopping"), 1.0), "force mode outlived its host"
-        assert "stopScript() from the client" in dashboard(HOST, "fake last_event"), "the stop sequence, not a watchdog"
+        # forceModeStop first, then (once the arm is at rest, up to the driver's stop timeout) stopScript.
+        assert wait_for(
+            lambda: "stopScript() from the client" in dashboard(HOST, "fake last_event"), DRIVER.stop_timeout_s + 1.0
+        ), f"the stop sequence, not a watchdog: {dashboard(HOST, 'fake last_event')}"
         assert wait_for(lambda: not _alive(driver_pid), DRIVER.process.exit_timeout_s), "the driver process lingers"
     finally:
         if host.poll() is None:

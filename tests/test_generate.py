@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, run_cli
+from tests.cli import BIN, default_sigint, run_cli
 from wrench_act.features import STATE_NAMES
 
 pytestmark = pytest.mark.slow
@@ -140,7 +140,7 @@ def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrup
     root = tmp_path / "interrupted"
     env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
     proc = subprocess.Popen([str(BIN / "wrench-act-generate"), f"--root={root}", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=default_sigint)
     progress = root / "meta" / "wrench_act_generation.json"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:

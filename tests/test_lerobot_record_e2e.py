@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, run_cli, serve
+from tests.cli import BIN, default_sigint, run_cli, serve
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
 pytestmark = pytest.mark.slow
@@ -172,7 +172,7 @@ def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(tmp_pa
     with log.open("w") as out:
         proc = subprocess.Popen(
             [str(BIN / "lerobot-record"), *_record_args(root, "local/peg_ctrl_c", "--dataset.num_episodes=3")],
-            stdout=out, stderr=subprocess.STDOUT, env=env,
+            stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=default_sigint,
         )
         try:
             deadline = time.monotonic() + 180
