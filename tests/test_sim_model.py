@@ -204,3 +204,23 @@ def test_three_cameras_render(scene: mujoco.MjModel) -> None:
             assert img.std() > 5.0, cam
     finally:
         renderer.close()
+
+
+def test_closing_one_twin_leaves_another_twin_s_camera_images_intact() -> None:
+    """`mujoco.Renderer.close` frees its GL resources in whatever GL context is current; closing one twin while
+    another twin's context was current corrupted that twin's images (and crashed the garbage collector once)."""
+    from wrench_act.sim.config_twin import TwinConfig
+    from wrench_act.sim.twin import Ur5eTwin
+
+    keep = Ur5eTwin(TwinConfig(image_height=48, image_width=64))
+    keep.reset(0)
+    before = keep.render("top")
+    for _ in range(3):
+        other = Ur5eTwin(TwinConfig(image_height=48, image_width=64))
+        other.reset(0)
+        other.render("top")
+        other.close()
+    after = keep.render("top")
+    keep.close()
+
+    np.testing.assert_array_equal(before, after)

@@ -273,7 +273,10 @@ class Ur5eTwin:
         """RGB image (H, W, 3) uint8 from one of the scene cameras."""
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, self.config.image_height, self.config.image_width)
-            # Free the GL context at exit before EGL is terminated (atexit runs hooks last-registered first).
+            # Freed through `_free_renderer` by `close()` or when this twin is garbage-collected, whichever comes
+            # first, and at exit before MuJoCo's own exit hook terminates EGL (atexit runs the last-registered first).
+            self._renderer_finalizer = weakref.finalize(self, _free_renderer, self._renderer)
+            self._renderer_finalizer.atexit = False
             ref = weakref.ref(self)
             atexit.register(lambda: ref() is not None and ref().close())
         self._renderer.update_scene(self.data, camera=camera)
@@ -281,5 +284,16 @@ class Ur5eTwin:
 
     def close(self) -> None:
         if self._renderer is not None:
-            self._renderer.close()
+            self._renderer_finalizer()
             self._renderer = None
+
+
+def _free_renderer(renderer: mujoco.Renderer) -> None:
+    """Free a renderer with its own GL context current. `mujoco.Renderer.close` frees the MuJoCo GL context in
+    whatever context is current: with several twins in one process that is another twin's (or none, in the
+    garbage collector), which corrupted that context or crashed the process (a segfault while collecting garbage
+    in one CI rehearsal)."""
+    gl_context = getattr(renderer, "_gl_context", None)
+    if gl_context is not None:
+        gl_context.make_current()
+    renderer.close()
