@@ -183,7 +183,8 @@ def test_command_is_non_blocking_while_the_fake_delays_replies(make_fake, make_g
         t0 = time.perf_counter()
         gripper.command(i / 200)
         durations.append(time.perf_counter() - t0)
-    assert max(durations) < 1e-3
+    # Blocking would take the fake's 0.3 s reply delay; a loaded 2-core VM stalls any call by up to ~10 ms.
+    assert max(durations) < 0.05
     gripper.command(0.9)
     fake.reply_delay_s = 0.0
     assert wait_until(lambda: seen[-1:] == [pos_to_counts(0.9) / 255], timeout_s=3.0)

@@ -111,7 +111,9 @@ def test_driver_process_stall_is_a_fault_that_stops_force_mode(follower) -> None
     error, _ = first_error(follower)
 
     assert isinstance(error, SafetyFaultError), f"{type(error).__name__}: {error}"
-    assert "overran" in str(error), str(error)
+    # Stopped between its deadline check and its forceMode, the loop resumes into a script the controller's
+    # watchdog has stopped meanwhile: either way the stall is a fault, named.
+    assert "overran" in str(error) or "script not running" in str(error), str(error)
     time.sleep(0.1)
     assert_force_mode_ended()
 
