@@ -19,7 +19,7 @@ from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 
 HOST = "127.0.0.24"
-DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.2, controller_watchdog_hz=5.0)
+DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0)
 ROOT = Path(__file__).resolve().parents[1]
 
 HOST_SCRIPT = """
@@ -30,7 +30,7 @@ from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 host = sys.argv[1]
 robot = UR5eFollower(UR5eFollowerConfig(backend="ur_rtde", robot_ip=host, camera_height=32, camera_width=32,
                                         cameras=fake_ur_cameras(host, 32, 32),
-                                        ur_rtde=UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.2,
+                                        ur_rtde=UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5,
                                                                controller_watchdog_hz=5.0)))
 robot.connect()
 print("driver", robot.arm.pid, flush=True)

@@ -26,7 +26,9 @@ HOST = "127.0.0.22"
 PERIOD_S = 0.02
 # The driver's limits for these tests: the default 0.1 s dead-man, loosened to 0.2 s because a loaded 2-core VM
 # stalls a process by up to ~0.12 s (seen in the full suite); the faults and their latency are what is pinned.
-DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.2, controller_watchdog_hz=5.0)
+# The stream-age limit is looser still (0.5 s): the fake controller is one more process on the 2 cores, and a CI
+# run saw its stream stall 206 ms, which no test here injects (a stale stream is not the fault under test).
+DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0)
 DETECTION_BOUND_S = DRIVER.max_cycle_gap_s
 WRENCH_KEYS = ("wrench.fx", "wrench.fy", "wrench.fz", "wrench.tx", "wrench.ty", "wrench.tz")
 
