@@ -224,3 +224,35 @@ def test_closing_one_twin_leaves_another_twin_s_camera_images_intact() -> None:
     keep.close()
 
     np.testing.assert_array_equal(before, after)
+
+
+def test_a_garbage_collected_twin_frees_its_renderer_at_the_next_render_not_inside_the_collector() -> None:
+    """The collector runs finalizers wherever it happens to run, with whatever GL context current: a twin collected
+    unclosed only hands its renderer over there, and the next render frees it with its own context current."""
+    import gc
+
+    from wrench_act.sim import twin as twin_module
+    from wrench_act.sim.config_twin import TwinConfig
+    from wrench_act.sim.twin import Ur5eTwin
+
+    keep = Ur5eTwin(TwinConfig(image_height=48, image_width=64))
+    keep.reset(0)
+    before = keep.render("top")
+    lost = Ur5eTwin(TwinConfig(image_height=48, image_width=64))
+    lost.reset(0)
+    lost.render("top")
+    renderer = lost._renderer
+    lost.cycle = lost  # only the cycle collector can free it
+    del lost
+    gc.collect()
+
+    assert any(r is renderer for r in twin_module._orphaned_renderers), "handed over, not freed inside the collector"
+    assert renderer._mjr_context is not None
+    after = Ur5eTwin(TwinConfig(image_height=48, image_width=64))
+    after.reset(0)
+    after.render("top")  # a new renderer: the orphans are freed first
+    assert renderer._mjr_context is None and renderer._gl_context is None
+    assert not any(r is renderer for r in twin_module._orphaned_renderers)
+    np.testing.assert_array_equal(before, keep.render("top"))
+    after.close()
+    keep.close()

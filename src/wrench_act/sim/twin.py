@@ -6,6 +6,8 @@ arm backend decides what wrench each cycle commands.
 """
 
 import atexit
+import logging
+import threading
 import weakref
 from collections.abc import Callable
 
@@ -16,6 +18,8 @@ from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.force_mode_controller import ForceModeController
 from wrench_act.sim.tasks import Task, make_task
 from wrench_act.spatial import cross3, matrix_to_rotvec, transport_wrench
+
+logger = logging.getLogger(__name__)
 
 ARM_JOINTS = (
     "shoulder_pan_joint",
@@ -272,20 +276,59 @@ class Ur5eTwin:
     def render(self, camera: str) -> np.ndarray:
         """RGB image (H, W, 3) uint8 from one of the scene cameras."""
         if self._renderer is None:
+            _free_orphaned_renderers()
             self._renderer = mujoco.Renderer(self.model, self.config.image_height, self.config.image_width)
-            # Freed through `_free_renderer` by `close()` or when this twin is garbage-collected, whichever comes
-            # first, and at exit before MuJoCo's own exit hook terminates EGL (atexit runs the last-registered first).
-            self._renderer_finalizer = weakref.finalize(self, _free_renderer, self._renderer)
+            # Freed by `close()`; a twin that is garbage-collected unclosed hands its renderer to the orphans, freed
+            # at the next render, close or exit. Both run before MuJoCo's own exit hook terminates EGL (atexit runs
+            # the last-registered first).
+            self._renderer_finalizer = weakref.finalize(self, _orphan_renderer, self._renderer)
             self._renderer_finalizer.atexit = False
             ref = weakref.ref(self)
             atexit.register(lambda: ref() is not None and ref().close())
+            _register_orphan_exit_hook()
         self._renderer.update_scene(self.data, camera=camera)
         return self._renderer.render()
 
     def close(self) -> None:
         if self._renderer is not None:
-            self._renderer_finalizer()
+            self._renderer_finalizer.detach()
+            _free_renderer(self._renderer)
             self._renderer = None
+        _free_orphaned_renderers()
+
+
+# Renderers of twins collected unclosed. The garbage collector runs finalizers in whichever thread allocates at the
+# time, in the middle of unrelated code, with another twin's GL context current or in the middle of a collection
+# whose order frees a renderer's GL context before its MuJoCo context: no GL call is made there (a CI rehearsal
+# segfaulted while collecting garbage). They are freed from an ordinary call instead.
+_orphaned_renderers: list[mujoco.Renderer] = []
+_orphans_lock = threading.Lock()
+_orphan_exit_hook_registered = False
+
+
+def _orphan_renderer(renderer: mujoco.Renderer) -> None:
+    with _orphans_lock:
+        _orphaned_renderers.append(renderer)
+
+
+def _free_orphaned_renderers() -> None:
+    with _orphans_lock:
+        pending = _orphaned_renderers[:]
+        _orphaned_renderers.clear()
+    for renderer in pending:
+        try:
+            _free_renderer(renderer)
+        except RuntimeError as exc:  # its context is current in a thread that still runs: leave it to exit
+            logger.debug("a collected twin's renderer cannot be freed from this thread yet: %s", exc)
+            _orphan_renderer(renderer)
+
+
+def _register_orphan_exit_hook() -> None:
+    """Once, after MuJoCo's EGL module has registered its own exit hook, so that ours runs before it."""
+    global _orphan_exit_hook_registered
+    if not _orphan_exit_hook_registered:
+        atexit.register(_free_orphaned_renderers)
+        _orphan_exit_hook_registered = True
 
 
 def _free_renderer(renderer: mujoco.Renderer) -> None:
