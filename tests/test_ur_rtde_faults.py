@@ -112,10 +112,12 @@ def test_driver_process_stall_is_a_fault_that_stops_force_mode(follower) -> None
     time.sleep(0.05)
     error, _ = first_error(follower)
 
-    assert isinstance(error, SafetyFaultError), f"{type(error).__name__}: {error}"
     # Stopped between its deadline check and its forceMode, the loop resumes into a script the controller's
-    # watchdog has stopped meanwhile: either way the stall is a fault, named.
-    assert "overran" in str(error) or "script not running" in str(error), str(error)
+    # watchdog has stopped meanwhile; stopped longer on a loaded machine, it resumes into ur_rtde reconnecting its
+    # dropped link (seen in a full-suite run): either way the stall is a fault, named.
+    named = {SafetyFaultError: ("overran", "script not running"), ArmConnectionLostError: ("RTDE connection",)}
+    assert type(error) in named, f"{type(error).__name__}: {error}"
+    assert any(word in str(error) for word in named[type(error)]), str(error)
     time.sleep(0.1)
     assert_force_mode_ended()
 
