@@ -10,6 +10,9 @@ WRENCH_ACTION_NAMES = WRENCH_NAMES + (GRIPPER_NAME,)  # the 7-D wrench action
 POSE_ACTION_NAMES = POSE_NAMES + (GRIPPER_NAME,)  # the 7-D pose action (VR-style baseline): m, rad, 0..1
 ACTION_SPACES = ("wrench", "pose")
 CAMERA_NAMES = ("top", "side", "wrist")
+# Oracle perception (twin only, never a default input): the task's object positions (m, base frame) from the
+# simulator, under LeRobot's environment-state key; names from `Task.oracle_state_names()`.
+ORACLE_STATE_FEATURE = "observation.environment_state"
 
 
 def state_features() -> dict[str, type]:
@@ -35,3 +38,8 @@ def action_names(action_space: str) -> tuple[str, ...]:
 
 def action_features(action_space: str) -> dict[str, type]:
     return dict.fromkeys(action_names(action_space), float)
+
+
+def oracle_state_feature(names: list[str]) -> dict:
+    """The dataset feature of the oracle-perception state with these value names."""
+    return {"dtype": "float32", "shape": (len(names),), "names": list(names)}

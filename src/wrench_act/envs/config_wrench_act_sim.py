@@ -10,7 +10,7 @@ from wrench_act.arm.interface import ForceModeSettings
 from wrench_act.choices import ActionSpace
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
-from wrench_act.features import CAMERA_NAMES, STATE_NAMES, action_names
+from wrench_act.features import CAMERA_NAMES, ORACLE_STATE_FEATURE, STATE_NAMES, action_names
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.sim.tasks import TASKS
@@ -43,6 +43,9 @@ class WrenchActSimEnvConfig(EnvConfig):
     wrench_law: WrenchLawGains = field(default_factory=WrenchLawGains)
     impedance: ImpedanceGains = field(default_factory=ImpedanceGains)
     twin_physics: TwinPhysics = field(default_factory=TwinPhysics)
+    # Oracle perception, never a default: also observe `environment_state`, the task's object positions from the
+    # simulator (LeRobot's `observation.environment_state`), for a policy trained on `--oracle-state` data.
+    oracle_state: bool = False
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -60,6 +63,10 @@ class WrenchActSimEnvConfig(EnvConfig):
             "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(len(STATE_NAMES),)),
         }
         self.features_map = {"action": "action", "agent_pos": "observation.state"}
+        if self.oracle_state:
+            names = TASKS[self.task]().oracle_state_names()
+            self.features["environment_state"] = PolicyFeature(type=FeatureType.ENV, shape=(len(names),))
+            self.features_map["environment_state"] = ORACLE_STATE_FEATURE
         for cam in CAMERA_NAMES:
             key = f"pixels/{cam}"
             self.features[key] = PolicyFeature(

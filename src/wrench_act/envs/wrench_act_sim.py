@@ -17,7 +17,8 @@ from wrench_act.stats import force_percentile
 
 
 class WrenchActSimEnv(gym.Env):
-    """One twin episode per reset. Observation: {"agent_pos": (19,), "pixels": {top, side, wrist}}."""
+    """One twin episode per reset. Observation: {"agent_pos": (19,), "pixels": {top, side, wrist}}, and with
+    `oracle_state` also "environment_state": the task's object positions (m, base frame)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
@@ -34,6 +35,9 @@ class WrenchActSimEnv(gym.Env):
                 ),
             }
         )
+        if config.oracle_state:
+            shape = config.features["environment_state"].shape
+            self.observation_space["environment_state"] = gym.spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
         self._action_names = action_names(config.action_space)
         self.action_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(self._action_names),), dtype=np.float32)
         twin_config = TwinConfig(
@@ -65,7 +69,11 @@ class WrenchActSimEnv(gym.Env):
         state = self._arm.read_state()
         self._force_norms.append(float(np.linalg.norm(state.tcp_wrench[:3])))
         pixels = {cam: self._arm.twin.render(cam) for cam in CAMERA_NAMES}
-        return {"agent_pos": state_vector(state), "pixels": pixels}
+        obs = {"agent_pos": state_vector(state), "pixels": pixels}
+        if self.config.oracle_state:
+            twin = self._arm.twin
+            obs["environment_state"] = twin.task.oracle_state(twin.model, twin.data)
+        return obs
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         super().reset(seed=seed)

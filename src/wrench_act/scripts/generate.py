@@ -14,10 +14,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from wrench_act.features import ORACLE_STATE_FEATURE, oracle_state_feature
 from wrench_act.ffmpeg_log import quiet_ffmpeg_info
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.scripts.cli_args import InputError
 from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.sim.tasks import make_task
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 
@@ -48,6 +50,9 @@ class GenerateConfig:
     # H.264 rather than LeRobot's AV1 default: 10 peg episodes at 96x128 took 21 s instead of 34 s (start-up
     # included) and 0.9 MB instead of 2.0 MB of video on the 2-core CPU; torchcodec decodes both.
     vcodec: str = "h264"
+    # Also record `observation.environment_state`: the task's object positions from the simulator (oracle
+    # perception, for experiments that separate learning the force behaviour from learning to see).
+    oracle_state: bool = False
     push_to_hub: bool = False
     private: bool = False
     # Show a progress bar (off when several datasets are generated side by side).
@@ -83,25 +88,43 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
     progress = cfg.root / "meta" / PROGRESS_FILE
     if progress.exists():
         state = json.loads(progress.read_text())
-        wanted = {"task": cfg.task, "fps": cfg.fps, "seed": cfg.seed, "style": cfg.style}
-        found = {key: state.get(key, "bilateral" if key == "style" else None) for key in wanted}
+        wanted = {
+            "task": cfg.task,
+            "fps": cfg.fps,
+            "seed": cfg.seed,
+            "style": cfg.style,
+            "oracle_state": cfg.oracle_state,
+        }
+        defaults = {"style": "bilateral", "oracle_state": False}  # fields older progress files do not have
+        found = {key: state.get(key, defaults.get(key)) for key in wanted}
         if found != wanted:
             raise InputError(f"--root {cfg.root} was generated with {found}; it cannot be resumed with {wanted}")
         dataset = LeRobotDataset.resume(cfg.repo_id, root=cfg.root, rgb_encoder=encoder, streaming_encoding=True)
         return dataset, state
     if cfg.root.exists() and any(cfg.root.iterdir()):
         raise InputError(f"--root {cfg.root} holds something else (not made by wrench-act-generate); choose another")
+    features = _features(robot)
+    if cfg.oracle_state:
+        features[ORACLE_STATE_FEATURE] = oracle_state_feature(make_task(cfg.task).oracle_state_names())
     dataset = LeRobotDataset.create(
         cfg.repo_id,
         cfg.fps,
         root=cfg.root,
         robot_type=robot.name,
-        features=_features(robot),
+        features=features,
         use_videos=True,
         rgb_encoder=encoder,
         streaming_encoding=True,
     )
-    state = {"task": cfg.task, "style": cfg.style, "fps": cfg.fps, "seed": cfg.seed, "next_attempt": 0, "attempts": []}
+    state = {
+        "task": cfg.task,
+        "style": cfg.style,
+        "fps": cfg.fps,
+        "seed": cfg.seed,
+        "oracle_state": cfg.oracle_state,
+        "next_attempt": 0,
+        "attempts": [],
+    }
     return dataset, state
 
 
@@ -115,10 +138,13 @@ def _run_episode(
     twin = robot.arm.twin
     description = twin.task.description
     max_steps = round(twin.task.time_limit_s * cfg.fps)
+    oracle_names = twin.task.oracle_state_names()
     hold_steps = round(cfg.hold_after_success_s * cfg.fps)
     success_step = None
     for step in range(max_steps):
         obs = robot.get_observation()
+        if cfg.oracle_state:  # where the objects are when the observation is taken, by value name
+            obs |= dict(zip(oracle_names, twin.task.oracle_state(twin.model, twin.data).tolist(), strict=True))
         action = teleop.get_action()
         robot.send_action(action)
         frame = {
@@ -228,6 +254,12 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
     p.add_argument("--camera-width", type=positive_int, default=GenerateConfig.camera_width)
     p.add_argument("--vcodec", default=GenerateConfig.vcodec, choices=sorted(VALID_VIDEO_CODECS | {"av1"}))
     p.add_argument("--keep-failures", action="store_true")
+    p.add_argument(
+        "--oracle-state",
+        action="store_true",
+        help="also record observation.environment_state, the task's object positions from the simulator "
+        "(oracle perception for experiments; the robot has no such input)",
+    )
     p.add_argument("--push-to-hub", action="store_true")
     p.add_argument("--private", action="store_true")
     a = p.parse_args(argv)
@@ -244,6 +276,7 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
         camera_width=a.camera_width,
         vcodec=a.vcodec,
         keep_failures=a.keep_failures,
+        oracle_state=a.oracle_state,
         push_to_hub=a.push_to_hub,
         private=a.private,
     )

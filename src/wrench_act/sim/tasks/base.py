@@ -18,6 +18,9 @@ class Task(abc.ABC):
     time_limit_s: float
     # Natural-language task description stored with every frame.
     description: str
+    # The `goal()` entries that make up the oracle-perception state (object positions, m, base frame): an option
+    # for experiments that separate learning the force behaviour from learning to see, never a default input.
+    oracle_keys: tuple[str, ...]
 
     @property
     def scene_path(self) -> Path:
@@ -45,3 +48,13 @@ class Task(abc.ABC):
     @abc.abstractmethod
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         """Privileged goal information a scripted operator may use (what a person sees in the scene)."""
+
+    def oracle_state_names(self) -> list[str]:
+        """Names of the oracle-perception values, e.g. `hole_top.x` (m, base frame)."""
+        return [f"{key}.{axis}" for key in self.oracle_keys for axis in "xyz"]
+
+    def oracle_state(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """The task's object positions from the simulator (float32, m, base frame), in `oracle_state_names` order:
+        what a perfect perception system would read from the images."""
+        goal = self.goal(model, data)
+        return np.concatenate([np.asarray(goal[key], dtype=np.float32).reshape(3) for key in self.oracle_keys])

@@ -31,6 +31,7 @@ class ConnectorInsertion(Task):
     scene_file = "scene_connector_insertion.xml"
     time_limit_s = 15.0
     description = "Plug the connector into the socket."
+    oracle_keys = ("hole_top",)
 
     def __init__(self, params: ConnectorParams | None = None) -> None:
         self.params = params or ConnectorParams()

@@ -29,6 +29,7 @@ class FanInsertion(Task):
     scene_file = "scene_fan_insertion.xml"
     time_limit_s = 20.0
     description = "Pick up the fan and mount it onto the casing."
+    oracle_keys = ("part_top", "place")
 
     def __init__(self, params: FanInsertionParams | None = None) -> None:
         self.params = params or FanInsertionParams()

@@ -33,6 +33,7 @@ class FuseClipping(Task):
     scene_file = "scene_fuse_clipping.xml"
     time_limit_s = 20.0
     description = "Pick up the fuse and clip it onto the rail."
+    oracle_keys = ("part_top", "place")
 
     def __init__(self, params: FuseClippingParams | None = None) -> None:
         self.params = params or FuseClippingParams()

@@ -39,6 +39,7 @@ class PegInsertion(Task):
     scene_file = "scene_peg_insertion.xml"
     time_limit_s = 15.0
     description = "Insert the peg into the hole."
+    oracle_keys = ("hole_top",)
 
     def __init__(self, params: PegInsertionParams | None = None) -> None:
         self.params = params or PegInsertionParams()

@@ -38,6 +38,7 @@ class PenWriting(Task):
     scene_file = "scene_pen_writing.xml"
     time_limit_s = 15.0
     description = "Draw a line on the paper."
+    oracle_keys = ("paper_top", "line_start")
 
     def __init__(self, params: PenWritingParams | None = None) -> None:
         self.params = params or PenWritingParams()
