@@ -7,10 +7,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from lerobot.utils.constants import OBS_ENV_STATE
 
 from tests.cli import run_cli
 from wrench_act.envs import WrenchActSimEnvConfig
-from wrench_act.features import ORACLE_STATE_FEATURE
+from wrench_act.features import CAMERA_NAMES, ORACLE_STATE_FEATURE
 from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.twin import Ur5eTwin
 
@@ -39,16 +40,32 @@ def _generate(root: Path, *extra: str) -> dict:
     return json.loads((root / "meta" / "info.json").read_text())["features"]
 
 
+@pytest.fixture(scope="module")
+def plain_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("plain") / "ds"
+    _generate(root)
+    return root
+
+
+@pytest.fixture(scope="module")
+def oracle_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("oracle") / "ds"
+    _generate(root, "--oracle-state")
+    return root
+
+
 @pytest.mark.slow
-def test_oracle_generation_adds_exactly_the_environment_state_with_the_hole_position(tmp_path: Path) -> None:
-    plain = _generate(tmp_path / "plain")
-    oracle = _generate(tmp_path / "oracle", "--oracle-state")
+def test_oracle_generation_adds_exactly_the_environment_state_with_the_hole_position(
+    oracle_root: Path, plain_root: Path
+) -> None:
+    plain = json.loads((plain_root / "meta" / "info.json").read_text())["features"]
+    oracle = json.loads((oracle_root / "meta" / "info.json").read_text())["features"]
 
     assert set(oracle) - set(plain) == {ORACLE_STATE_FEATURE}
     assert {k: v for k, v in oracle.items() if k != ORACLE_STATE_FEATURE} == plain
     feature = oracle[ORACLE_STATE_FEATURE]
     assert feature["names"] == ["hole_top.x", "hole_top.y", "hole_top.z"] and feature["shape"] == [3]
-    frames = pd.concat(pd.read_parquet(p) for p in sorted((tmp_path / "oracle" / "data").rglob("*.parquet")))
+    frames = pd.concat(pd.read_parquet(p) for p in sorted((oracle_root / "data").rglob("*.parquet")))
     values = np.stack(frames[ORACLE_STATE_FEATURE].to_numpy())
     np.testing.assert_allclose(values, np.broadcast_to(_hole_for_scene(SEED), values.shape), atol=1e-6)
 
@@ -68,3 +85,44 @@ def test_env_oracle_option_observes_the_hole_under_lerobot_s_environment_state_k
         np.testing.assert_allclose(batch[OBS_ENV_STATE][0].numpy(), _hole_for_scene(SEED), atol=1e-6)
     finally:
         vec.close()
+
+
+def _policy_inputs(root: Path, **config_fields) -> tuple[dict, list[str]]:
+    """The input features of a wrench_act policy built by LeRobot's `make_policy` on the dataset at `root`, and
+    the video keys the dataset still decodes afterwards."""
+    from lerobot.datasets import LeRobotDatasetMetadata
+    from lerobot.policies import make_policy
+
+    from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig
+
+    meta = LeRobotDatasetMetadata("local/oracle_test", root=root)
+    policy = make_policy(WrenchACTConfig(device="cpu", dim_model=32, dim_feedforward=64, **config_fields), ds_meta=meta)
+    return policy.config.input_features, meta.video_keys
+
+
+@pytest.mark.slow
+def test_default_policy_ignores_the_oracle_state_of_a_dataset_that_has_it(oracle_root: Path) -> None:
+    inputs, decoded = _policy_inputs(oracle_root)
+    assert OBS_ENV_STATE not in inputs
+    assert sorted(inputs) == sorted(["observation.state"] + [f"observation.images.{c}" for c in CAMERA_NAMES])
+    assert len(decoded) == len(CAMERA_NAMES)
+
+
+@pytest.mark.slow
+def test_oracle_policy_without_cameras_sees_state_and_object_positions_and_decodes_no_video(oracle_root: Path) -> None:
+    inputs, decoded = _policy_inputs(oracle_root, use_oracle_state=True, camera_names=[])
+    assert sorted(inputs) == ["observation.environment_state", "observation.state"]
+    assert decoded == [], "cameras the policy does not see are not decoded in training"
+
+
+@pytest.mark.slow
+def test_policy_with_a_camera_subset_sees_only_those_cameras(oracle_root: Path) -> None:
+    inputs, decoded = _policy_inputs(oracle_root, camera_names=["wrist"])
+    assert sorted(inputs) == ["observation.images.wrist", "observation.state"]
+    assert decoded == ["observation.images.wrist"]
+
+
+@pytest.mark.slow
+def test_oracle_policy_on_a_dataset_without_object_positions_says_how_to_record_them(plain_root: Path) -> None:
+    with pytest.raises(ValueError, match="--oracle-state"):
+        _policy_inputs(plain_root, use_oracle_state=True)

@@ -12,7 +12,7 @@ from typing import Any
 
 from lerobot.configs import FeatureType, NormalizationMode, PolicyFeature, PreTrainedConfig
 from lerobot.policies.act.configuration_act import ACTConfig
-from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
+from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
 
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
@@ -72,6 +72,8 @@ class WrenchACTConfig(ACTConfig):
             different rate only logs a warning (the chunk then spans `chunk_size / fps` seconds).
         pretrained_backbone_weights_path: Local file with ResNet weights for the vision backbone, or None.
         action_names / state_names / camera_names: The expected dataset layout (exact names, in order).
+            `camera_names` may name a subset of the recorded cameras (or none, with an environment state): the
+            policy then sees only those, and training does not decode the others.
         check_feature_layout: Verify that the dataset has exactly that layout; set false to train stock ACT
             hyper-parameters on another layout.
     """
@@ -99,6 +101,10 @@ class WrenchACTConfig(ACTConfig):
     state_names: list[str] = field(default_factory=lambda: list(STATE_NAMES))
     camera_names: list[str] = field(default_factory=lambda: list(CAMERA_NAMES))
     check_feature_layout: bool = True
+    # Oracle perception, for experiments only: also take the dataset's `observation.environment_state` (the
+    # task's object positions from the simulator, `wrench-act-generate --oracle-state`) as an input. Off, a
+    # dataset's environment state is ignored: the default policy sees only what the real robot has.
+    use_oracle_state: bool = False
 
     def __post_init__(self) -> None:
         # ACTConfig's own checks first (ResNet backbone, n_action_steps <= chunk_size, temporal ensembling,
@@ -115,6 +121,9 @@ class WrenchACTConfig(ACTConfig):
                 "attention."
             )
 
+        if self.use_oracle_state:
+            # Object positions vary by centimetres around half a metre: standardised, like the state.
+            self.normalization_mapping.setdefault("ENV", NormalizationMode.MEAN_STD)
         self._validate_normalization_mapping()
         self._validate_backbone_weights()
 
@@ -208,9 +217,33 @@ class WrenchACTConfig(ACTConfig):
             )
 
     def set_dataset_feature_metadata(self, dataset_features: dict[str, Any]) -> None:
-        """Hook called by LeRobot's `make_policy` with the dataset's features: check the names, not just shapes."""
+        """Hook called by LeRobot's `make_policy` with the dataset's features: with `check_feature_layout`, keep
+        only the cameras in `camera_names` as inputs, and check the names, not just shapes.
+
+        A camera the policy does not see is also dropped from `dataset_features` (the dataset's own metadata,
+        which `make_policy` passes here), so that the training DataLoader stops decoding its video: with three
+        96 x 128 cameras decoding is a large part of a CPU training step (`benchmarks/train_step_profile.py`).
+        """
         if not self.check_feature_layout:
             return
+        unused = [
+            key
+            for key, ft in self.input_features.items()
+            if ft.type is FeatureType.VISUAL and key not in self.camera_keys
+        ]
+        if unused:
+            logger.info("wrench_act: the policy sees %s; not using (or decoding) %s", self.camera_keys, unused)
+            self.input_features = {k: v for k, v in self.input_features.items() if k not in unused}
+            for key in unused:
+                dataset_features.pop(key, None)
+        if OBS_ENV_STATE in self.input_features and not self.use_oracle_state:
+            logger.info("wrench_act: ignoring the dataset's %s (oracle perception is off)", OBS_ENV_STATE)
+            self.input_features = {k: v for k, v in self.input_features.items() if k != OBS_ENV_STATE}
+        elif self.use_oracle_state and OBS_ENV_STATE not in dataset_features:
+            raise ValueError(
+                f"use_oracle_state is set but the dataset has no `{OBS_ENV_STATE}`; generate it with "
+                "`wrench-act-generate --oracle-state`"
+            )
         problems = []
         action_names = list((dataset_features.get(ACTION) or {}).get("names") or [])
         if action_names != list(self.action_names):
