@@ -55,9 +55,9 @@ def sleep_loop(seconds: float) -> dict:
 
 
 def driver_alone(seconds: float) -> dict:
+    from wrench_act.arm.interface import ForceModeSettings
     from wrench_act.control.command_loop import WrenchCommandLoop
     from wrench_act.drivers.ur_rtde_arm import UrRtdeFollowerArm, UrRtdeSettings, cycle_timing
-    from wrench_act.arm.interface import ForceModeSettings
 
     settings = UrRtdeSettings(max_cycle_gap_s=1.0, max_stream_age_s=1.0, controller_watchdog_hz=1.0)
     arm = UrRtdeFollowerArm(FOLLOWER, WrenchCommandLoop(), ForceModeSettings(), settings)

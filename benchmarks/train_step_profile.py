@@ -1,0 +1,145 @@
+"""Where one `lerobot-train` step of `wrench_act` spends its time on this machine, part by part.
+
+Builds what `lerobot-train` builds, with LeRobot's own factories (`LeRobotDataset` with the policy's delta
+timestamps, `make_policy`, `make_pre_post_processors`, a DataLoader over LeRobot's `EpisodeAwareSampler`), then
+times each part of a step separately: fetching the batch (video decoding and collation in the DataLoader, the
+uint8-to-float conversion lerobot-train does), the preprocessor (normalisation), the forward pass, the backward
+pass and the optimiser (gradient clipping, AdamW). Medians over `--steps` steps after `--warmup` steps.
+
+Run, for example:
+    .venv/bin/python benchmarks/train_step_profile.py --root outputs/demo/dataset \\
+        --config configs/train_wrench_act_cpu_smoke.json --batch-size 8 --num-workers 2 --torch-threads 2
+Options: `--cameras top wrist` (the policy's image inputs; the dataset still decodes every camera unless
+`--decode-only-used-cameras`), `--set dim_model=256 n_encoder_layers=2` (policy config fields), `--json` to append
+the result as one line to a file.
+"""
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import torch
+
+import wrench_act  # noqa: F401  (registers the wrench_act policy)
+from wrench_act.features import CAMERA_NAMES
+
+
+def build_policy_config(config_path: Path, overrides: list[str], cameras: list[str] | None):
+    from lerobot.configs import PreTrainedConfig
+
+    fields = json.loads(config_path.read_text())["policy"]
+    fields = {k: v for k, v in fields.items() if k not in ("type", "push_to_hub", "repo_id")}
+    for item in overrides:
+        key, _, value = item.partition("=")
+        fields[key] = json.loads(value)
+    fields["device"] = "cpu"
+    cls = PreTrainedConfig.get_choice_class("wrench_act")
+    cfg = cls(**fields)
+    return cfg, cameras
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--root", type=Path, required=True, help="a local LeRobotDataset folder")
+    p.add_argument("--repo-id", default="local/profile")
+    p.add_argument("--config", type=Path, required=True, help="a lerobot-train JSON config (its policy fields)")
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--num-workers", type=int, default=2)
+    p.add_argument("--torch-threads", type=int, default=2)
+    p.add_argument("--cameras", nargs="+", default=list(CAMERA_NAMES), choices=list(CAMERA_NAMES))
+    p.add_argument("--decode-only-used-cameras", action="store_true",
+                   help="drop the unused cameras from the dataset's features, so that they are not decoded")
+    p.add_argument("--set", nargs="*", default=[], metavar="FIELD=JSON", help="policy config overrides")
+    p.add_argument("--video-backend", default="pyav")
+    p.add_argument("--steps", type=int, default=20)
+    p.add_argument("--warmup", type=int, default=3)
+    p.add_argument("--json", type=Path, default=None, help="append the result as a JSON line to this file")
+    args = p.parse_args()
+    torch.set_num_threads(args.torch_threads)
+
+    from lerobot.configs import FeatureType, PolicyFeature
+    from lerobot.datasets import EpisodeAwareSampler, LeRobotDataset, LeRobotDatasetMetadata
+    from lerobot.datasets.factory import resolve_delta_timestamps
+    from lerobot.policies import make_policy, make_pre_post_processors
+
+    cfg, cameras = build_policy_config(args.config, args.set, args.cameras)
+    meta = LeRobotDatasetMetadata(args.repo_id, root=args.root)
+    unused = [f"observation.images.{c}" for c in CAMERA_NAMES if c not in cameras]
+    cfg.input_features = {
+        key: PolicyFeature(type=FeatureType.VISUAL if key.startswith("observation.images.") else FeatureType.STATE,
+                           shape=tuple(ft["shape"][i] for i in (2, 0, 1)) if key.startswith("observation.images.")
+                           else tuple(ft["shape"]))
+        for key, ft in meta.features.items()
+        if key.startswith("observation.") and key not in unused
+    }
+    delta_timestamps = resolve_delta_timestamps(cfg, meta)
+    dataset = LeRobotDataset(args.repo_id, root=args.root, delta_timestamps=delta_timestamps,
+                             video_backend=args.video_backend)
+    if args.decode_only_used_cameras:
+        for key in unused:
+            dataset.meta.features.pop(key)
+    policy = make_policy(cfg, ds_meta=dataset.meta)
+    preprocessor, _ = make_pre_post_processors(cfg, dataset_stats=dataset.meta.stats)
+    optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=cfg.optimizer_lr,
+                                  weight_decay=cfg.optimizer_weight_decay)
+    sampler = EpisodeAwareSampler(dataset.meta.episodes["dataset_from_index"],
+                                  dataset.meta.episodes["dataset_to_index"], shuffle=True, seed=0)
+    loader = torch.utils.data.DataLoader(dataset, batch_size=args.batch_size, sampler=sampler,
+                                         num_workers=args.num_workers, drop_last=True,
+                                         persistent_workers=args.num_workers > 0)
+    parts: dict[str, list[float]] = {k: [] for k in ("data", "preprocess", "forward", "backward", "optimizer")}
+    policy.train()
+    iterator = iter(loader)
+    for step in range(args.warmup + args.steps):
+        t0 = time.perf_counter()
+        try:
+            batch = next(iterator)
+        except StopIteration:
+            iterator = iter(loader)
+            batch = next(iterator)
+        for key in dataset.meta.camera_keys:
+            if key in batch and batch[key].dtype == torch.uint8:
+                batch[key] = batch[key].to(dtype=torch.float32) / 255.0
+        t1 = time.perf_counter()
+        batch = preprocessor(batch)
+        t2 = time.perf_counter()
+        loss, _ = policy.forward(batch)
+        t3 = time.perf_counter()
+        loss.backward()
+        t4 = time.perf_counter()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
+        optimizer.step()
+        optimizer.zero_grad()
+        t5 = time.perf_counter()
+        if step >= args.warmup:
+            for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4), strict=True):
+                parts[key].append(dt)
+    medians = {k: statistics.median(v) for k, v in parts.items()}
+    totals = [sum(step) for step in zip(*parts.values(), strict=True)]
+    step_s = statistics.median(totals)
+    result = {
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "cpus": torch.get_num_threads(),
+        "image_hw": list(cfg.input_features[f"observation.images.{cameras[0]}"].shape[1:]),
+        "cameras": cameras,
+        "decode_only_used_cameras": args.decode_only_used_cameras,
+        "batch_size": args.batch_size,
+        "num_workers": args.num_workers,
+        "torch_threads": args.torch_threads,
+        "overrides": args.set,
+        "params_m": round(sum(p.numel() for p in policy.parameters()) / 1e6, 2),
+        "median_s": {k: round(v, 4) for k, v in medians.items()},
+        "step_s": round(step_s, 4),
+        "samples_per_s": round(args.batch_size / step_s, 2),
+    }
+    print(json.dumps(result))
+    if args.json is not None:
+        with args.json.open("a") as f:
+            f.write(json.dumps(result) + "\n")
+
+
+if __name__ == "__main__":
+    main()
