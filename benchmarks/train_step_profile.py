@@ -9,9 +9,8 @@ pass and the optimiser (gradient clipping, AdamW). Medians over `--steps` steps 
 Run, for example:
     .venv/bin/python benchmarks/train_step_profile.py --root outputs/demo/dataset \\
         --config configs/train_wrench_act_cpu_smoke.json --batch-size 8 --num-workers 2 --torch-threads 2
-Options: `--cameras top wrist` (the policy's image inputs; the dataset still decodes every camera unless
-`--decode-only-used-cameras`), `--set dim_model=256 n_encoder_layers=2` (policy config fields), `--json` to append
-the result as one line to a file.
+Options: `--cameras top wrist` (the policy's image inputs; the others are not decoded), `--set dim_model=256
+n_encoder_layers=2` (policy config fields), `--return-uint8`, `--json` to append the result as one line to a file.
 """
 
 import argparse
@@ -49,9 +48,9 @@ def main() -> None:
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--num-workers", type=int, default=2)
     p.add_argument("--torch-threads", type=int, default=2)
-    p.add_argument("--cameras", nargs="+", default=list(CAMERA_NAMES), choices=list(CAMERA_NAMES))
-    p.add_argument("--decode-only-used-cameras", action="store_true",
-                   help="drop the unused cameras from the dataset's features, so that they are not decoded")
+    p.add_argument("--cameras", nargs="*", default=list(CAMERA_NAMES), choices=list(CAMERA_NAMES),
+                   help="the cameras the policy sees (none: state only, with --set use_oracle_state=true)")
+    p.add_argument("--return-uint8", action="store_true", help="LeRobot's dataset.return_uint8 (uint8 frames)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=JSON", help="policy config overrides")
     p.add_argument("--video-backend", default="pyav")
     p.add_argument("--steps", type=int, default=20)
@@ -60,27 +59,16 @@ def main() -> None:
     args = p.parse_args()
     torch.set_num_threads(args.torch_threads)
 
-    from lerobot.configs import FeatureType, PolicyFeature
     from lerobot.datasets import EpisodeAwareSampler, LeRobotDataset, LeRobotDatasetMetadata
     from lerobot.datasets.factory import resolve_delta_timestamps
     from lerobot.policies import make_policy, make_pre_post_processors
 
     cfg, cameras = build_policy_config(args.config, args.set, args.cameras)
+    cfg.camera_names = cameras  # the policy sees these; its config hook stops the dataset decoding the others
     meta = LeRobotDatasetMetadata(args.repo_id, root=args.root)
-    unused = [f"observation.images.{c}" for c in CAMERA_NAMES if c not in cameras]
-    cfg.input_features = {
-        key: PolicyFeature(type=FeatureType.VISUAL if key.startswith("observation.images.") else FeatureType.STATE,
-                           shape=tuple(ft["shape"][i] for i in (2, 0, 1)) if key.startswith("observation.images.")
-                           else tuple(ft["shape"]))
-        for key, ft in meta.features.items()
-        if key.startswith("observation.") and key not in unused
-    }
     delta_timestamps = resolve_delta_timestamps(cfg, meta)
     dataset = LeRobotDataset(args.repo_id, root=args.root, delta_timestamps=delta_timestamps,
-                             video_backend=args.video_backend)
-    if args.decode_only_used_cameras:
-        for key in unused:
-            dataset.meta.features.pop(key)
+                             video_backend=args.video_backend, return_uint8=args.return_uint8)
     policy = make_policy(cfg, ds_meta=dataset.meta)
     preprocessor, _ = make_pre_post_processors(cfg, dataset_stats=dataset.meta.stats)
     optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=cfg.optimizer_lr,
@@ -123,9 +111,10 @@ def main() -> None:
     result = {
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "cpus": torch.get_num_threads(),
-        "image_hw": list(cfg.input_features[f"observation.images.{cameras[0]}"].shape[1:]),
+        "image_hw": [meta.features[f"observation.images.{c}"]["shape"][:2] for c in cameras[:1]],
         "cameras": cameras,
-        "decode_only_used_cameras": args.decode_only_used_cameras,
+        "inputs": sorted(cfg.input_features),
+        "return_uint8": args.return_uint8,
         "batch_size": args.batch_size,
         "num_workers": args.num_workers,
         "torch_threads": args.torch_threads,
