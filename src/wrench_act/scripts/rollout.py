@@ -114,6 +114,7 @@ def rollout(cfg: RolloutConfig):
     predictor_type = PolicyProcess if cfg.policy_process else PolicyChunks
     predictor = predictor_type(cfg.policy, cfg.device, cfg.dataset.single_task, robot.name, cfg.torch_threads)
     use_video = cfg.dataset.video
+    n_cameras = sum(isinstance(shape, tuple) for shape in robot.observation_features.values())  # (h, w, 3) each
     features = {
         **hw_to_dataset_features(robot.action_features, "action", use_video),
         **hw_to_dataset_features(robot.observation_features, "observation", use_video),
@@ -126,7 +127,7 @@ def rollout(cfg: RolloutConfig):
         features=features,
         use_videos=use_video,
         image_writer_processes=cfg.dataset.num_image_writer_processes,
-        image_writer_threads=cfg.dataset.num_image_writer_threads_per_camera * 3,
+        image_writer_threads=cfg.dataset.num_image_writer_threads_per_camera * n_cameras,
         batch_encoding_size=cfg.dataset.video_encoding_batch_size,
         rgb_encoder=cfg.dataset.rgb_encoder,
         streaming_encoding=cfg.dataset.streaming_encoding,
