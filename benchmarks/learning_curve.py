@@ -34,7 +34,7 @@ FIELDS = ("step", "successes", "episodes", "success_rate", "ci_low", "ci_high", 
 def checkpoints(train_dir: Path) -> list[tuple[int, Path]]:
     """(step, pretrained_model folder) of every numbered checkpoint, in step order."""
     if not (train_dir / "checkpoints").is_dir():
-        raise SystemExit(f"learning_curve: {train_dir} has no checkpoints/ folder (is it a lerobot-train --output_dir?)")
+        raise SystemExit(f"learning_curve: {train_dir} has no checkpoints/ (is it a lerobot-train --output_dir?)")
     found = []
     for folder in (train_dir / "checkpoints").iterdir():
         model = folder / "pretrained_model"
