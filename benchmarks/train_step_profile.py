@@ -26,7 +26,8 @@ import wrench_act  # noqa: F401  (registers the wrench_act policy)
 from wrench_act.features import CAMERA_NAMES
 
 
-def build_policy_config(config_path: Path, overrides: list[str], cameras: list[str] | None):
+def build_policy_config(config_path: Path, overrides: list[str], cameras: list[str]):
+    """The wrench_act config from a lerobot-train JSON's policy fields, with overrides, seeing `cameras`."""
     from lerobot.configs import PreTrainedConfig
 
     fields = json.loads(config_path.read_text())["policy"]
@@ -37,7 +38,8 @@ def build_policy_config(config_path: Path, overrides: list[str], cameras: list[s
     fields["device"] = "cpu"
     cls = PreTrainedConfig.get_choice_class("wrench_act")
     cfg = cls(**fields)
-    return cfg, cameras
+    cfg.camera_names = cameras  # the policy sees these; its config hook stops the dataset decoding the others
+    return cfg
 
 
 def main() -> None:
@@ -63,8 +65,8 @@ def main() -> None:
     from lerobot.datasets.factory import resolve_delta_timestamps
     from lerobot.policies import make_policy, make_pre_post_processors
 
-    cfg, cameras = build_policy_config(args.config, args.set, args.cameras)
-    cfg.camera_names = cameras  # the policy sees these; its config hook stops the dataset decoding the others
+    cameras = args.cameras
+    cfg = build_policy_config(args.config, args.set, cameras)
     meta = LeRobotDatasetMetadata(args.repo_id, root=args.root)
     delta_timestamps = resolve_delta_timestamps(cfg, meta)
     dataset = LeRobotDataset(args.repo_id, root=args.root, delta_timestamps=delta_timestamps,

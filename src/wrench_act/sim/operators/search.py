@@ -1,5 +1,6 @@
-"""A spiral search for a hole, as a velocity field over the tool's position: where to slide next depends only on
-where the tip is relative to the aim point, never on a timer, so a policy that sees the pose can predict it."""
+"""Searches for a hole on the surface around an aim point, as desired sliding velocities (m/s, base frame): a
+spiral (a field over the tip position) and a per-axis raster (the tip position and its velocity). Where to slide
+next depends only on what a policy observes, never on a timer, so a policy that sees the pose can predict it."""
 
 from dataclasses import dataclass
 
