@@ -1,0 +1,104 @@
+"""Backbone pretraining on twin demonstrations: targets are object positions relative to the TCP, and the trunk
+it writes is exactly what ACT's backbone starts from."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from tests.cli import run_cli
+from wrench_act.features import STATE_NAMES
+from wrench_act.policies.wrench_act.backbone_pretraining import relative_object_positions
+
+H, W = 32, 48
+
+
+def test_targets_are_object_positions_relative_to_the_tcp_in_metres() -> None:
+    state = np.zeros((2, len(STATE_NAMES)))
+    state[:, [STATE_NAMES.index(n) for n in ("ee.x", "ee.y", "ee.z")]] = [[0.5, 0.1, 0.3], [0.4, 0.0, 0.2]]
+    state[:, STATE_NAMES.index("ft.fz")] = 12.0  # other state values play no part
+    objects = np.array([[0.52, 0.08, 0.05, 0.6, 0.1, 0.0], [0.52, 0.08, 0.05, 0.6, 0.1, 0.0]])
+
+    rel = relative_object_positions(state, objects, list(STATE_NAMES))
+
+    np.testing.assert_allclose(
+        rel, [[0.02, -0.02, -0.25, 0.1, 0.0, -0.3], [0.12, 0.08, -0.15, 0.2, 0.1, -0.2]], atol=1e-6
+    )
+
+
+def _generate(root: Path, *extra: str) -> None:
+    proc = run_cli(
+        "wrench-act-generate",
+        "--repo-id=local/bb",
+        f"--root={root}",
+        "--num-episodes=2",
+        "--seed=3",
+        f"--camera-height={H}",
+        f"--camera-width={W}",
+        *extra,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+
+
+@pytest.mark.slow
+def test_pretrained_trunk_is_the_backbone_act_starts_from(tmp_path: Path) -> None:
+    from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig, make_wrench_act_features
+    from wrench_act.policies.wrench_act.modeling_wrench_act import WrenchACTPolicy
+
+    _generate(tmp_path / "ds", "--oracle-state")
+    weights = tmp_path / "bb" / "wrist.safetensors"
+    proc = run_cli(
+        "wrench-act-pretrain-backbone",
+        "--repo-id=local/bb",
+        f"--root={tmp_path / 'ds'}",
+        f"--output={weights}",
+        "--steps=3",
+        "--batch-size=4",
+        "--frame-stride=8",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    report = json.loads(weights.with_suffix(".json").read_text())
+    assert report["heldout_episodes"] == [1] and set(report["heldout_rms_error_mm"]) == {
+        "hole_top_rel_tcp.x",
+        "hole_top_rel_tcp.y",
+        "hole_top_rel_tcp.z",
+    }
+
+    trunk = load_file(str(weights))
+    assert not any(k.startswith("fc.") for k in trunk)
+    inputs, outputs = make_wrench_act_features(H, W, ["wrist"])
+    cfg = WrenchACTConfig(
+        device="cpu",
+        camera_names=["wrist"],
+        pretrained_backbone_weights_path=str(weights),
+        input_features=inputs,
+        output_features=outputs,
+        dim_model=64,
+        n_heads=8,
+        dim_feedforward=128,
+    )
+    backbone = WrenchACTPolicy(cfg).model.backbone.state_dict()
+    for name, value in trunk.items():
+        if name.endswith("num_batches_tracked"):
+            continue
+        torch.testing.assert_close(backbone[name], value, msg=name)
+    # The BatchNorm statistics learnt in pretraining are ACT's frozen ones, not the identity of a fresh start.
+    assert not torch.allclose(backbone["bn1.running_var"], torch.ones_like(backbone["bn1.running_var"]))
+
+
+@pytest.mark.slow
+def test_dataset_without_oracle_state_is_refused_in_one_line(tmp_path: Path) -> None:
+    _generate(tmp_path / "ds")
+    proc = run_cli(
+        "wrench-act-pretrain-backbone",
+        "--repo-id=local/bb",
+        f"--root={tmp_path / 'ds'}",
+        f"--output={tmp_path / 'bb.safetensors'}",
+        "--steps=1",
+    )
+    assert proc.returncode == 2, proc.stdout[-3000:]
+    assert "Traceback" not in proc.stdout and "--oracle-state" in proc.stdout.splitlines()[-1]
+    assert not (tmp_path / "bb.safetensors").exists()
