@@ -1,9 +1,10 @@
 """`wrench-act-demo`: the main job on the twin, from nothing to an evaluated wrench policy.
 
-1. generate scripted bilateral demonstrations (`wrench-act-generate`),
-2. train `wrench_act` with stock `lerobot-train`,
-3. evaluate it with stock `lerobot-eval` on `wrench_act_sim` at 50 Hz,
-4. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
+1. generate scripted bilateral demonstrations (`wrench-act-generate`, one shard per core, merged),
+2. pretrain the camera backbone on them to locate the task's objects (`wrench-act-pretrain-backbone`),
+3. train `wrench_act` with stock `lerobot-train`, its backbone starting from step 2,
+4. evaluate it with stock `lerobot-eval` on `wrench_act_sim` at 50 Hz,
+5. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
    everything is, and write `report.md`.
 
 The defaults finish within about 30 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
@@ -20,7 +21,7 @@ from pathlib import Path
 
 from wrench_act.package_files import packaged_config
 from wrench_act.scripts.cli_args import InputError, run
-from wrench_act.scripts.generate import GenerateConfig, generate
+from wrench_act.scripts.generate import SHARD_SEED_STRIDE, GenerateConfig, generate, generate_sharded
 from wrench_act.stats import wilson_interval
 
 BIN = Path(sys.executable).parent
@@ -53,6 +54,7 @@ def _trained_steps(checkpoint: Path) -> int:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    from wrench_act.features import CAMERA_NAMES
     from wrench_act.scripts.cli_args import CliParser, existing_file, non_negative_int, output_dir, positive_int
     from wrench_act.sim.operators import OPERATORS
 
@@ -65,7 +67,22 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--task", default="peg_insertion", choices=sorted(OPERATORS))
     p.add_argument("--episodes", type=positive_int, default=50, help="scripted demonstrations to generate")
-    p.add_argument("--seed", type=non_negative_int, default=0)
+    p.add_argument("--seed", type=non_negative_int, default=0, help="demonstration scenes start from this seed")
+    p.add_argument(
+        "--gen-jobs",
+        type=positive_int,
+        default=2,
+        help=f"demonstrations generated side by side, about one per core (shard k from seed + k * {SHARD_SEED_STRIDE})",
+    )
+    p.add_argument(
+        "--pretrain-steps",
+        type=non_negative_int,
+        default=300,
+        help="backbone pretraining steps on the demonstrations (0: start from a random backbone)",
+    )
+    p.add_argument(
+        "--pretrain-camera", default="wrist", choices=CAMERA_NAMES, help="the camera whose frames pretrain the backbone"
+    )
     p.add_argument("--camera-height", type=positive_int, default=96)
     p.add_argument("--camera-width", type=positive_int, default=128)
     p.add_argument(
@@ -88,7 +105,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="actions executed per inference at eval (1 = re-infer every 20 ms step as in the paper)",
     )
     args = p.parse_args(argv)
-    chunk_size = json.loads(args.train_config.read_text()).get("policy", {}).get("chunk_size", 100)
+    if args.seed + args.gen_jobs * SHARD_SEED_STRIDE > args.eval_seed:
+        p.error(
+            f"argument --eval-seed: {args.eval_seed} is within the demonstration seeds "
+            f"({args.seed} to {args.seed + args.gen_jobs * SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
+        )
+    policy = json.loads(args.train_config.read_text()).get("policy", {})
+    chunk_size = policy.get("chunk_size", 100)
+    cameras = policy.get("camera_names", list(CAMERA_NAMES))
+    if args.pretrain_steps and args.pretrain_camera not in cameras:
+        p.error(
+            f"argument --pretrain-camera: the policy of {args.train_config} does not see {args.pretrain_camera!r} "
+            f"(its cameras: {cameras}); choose one of them or --pretrain-steps 0"
+        )
     if args.n_action_steps > chunk_size:
         p.error(f"argument --n-action-steps: {args.n_action_steps} exceeds the policy's chunk_size ({chunk_size})")
     return args
@@ -111,19 +140,57 @@ def demo(args: argparse.Namespace) -> None:
     repo_id = f"local/{args.task}_bilateral_wrench"
 
     t = time.perf_counter()
-    print(f"[1/3] generating {args.episodes} scripted bilateral demonstrations of {args.task} ...", flush=True)
-    generate(
-        GenerateConfig(
-            repo_id=repo_id,
-            root=dataset_root,
-            task=args.task,
-            num_episodes=args.episodes,
-            seed=args.seed,
-            camera_height=args.camera_height,
-            camera_width=args.camera_width,
-        )
+    print(
+        f"[1/4] generating {args.episodes} scripted bilateral demonstrations of {args.task}, "
+        f"{args.gen_jobs} at a time ...",
+        flush=True,
     )
+    gen = GenerateConfig(
+        repo_id=repo_id,
+        root=dataset_root,
+        task=args.task,
+        num_episodes=args.episodes,
+        seed=args.seed,
+        camera_height=args.camera_height,
+        camera_width=args.camera_width,
+        # Object positions for pretraining the backbone only; the policy's inputs stay state and images.
+        oracle_state=args.pretrain_steps > 0,
+    )
+    if args.gen_jobs > 1:
+        generate_sharded(gen, args.gen_jobs, out / "shards")
+    else:
+        generate(gen)
     timings["generate_s"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    backbone = out / "backbone" / f"{args.pretrain_camera}.safetensors"
+    if args.pretrain_steps == 0:
+        print("[2/4] no backbone pretraining (--pretrain-steps 0)", flush=True)
+    elif backbone.exists():
+        pretrained_steps = json.loads(backbone.with_suffix(".json").read_text())["config"]["steps"]
+        if pretrained_steps != args.pretrain_steps:
+            raise InputError(
+                f"{backbone} was pretrained for {pretrained_steps} steps, not the {args.pretrain_steps} asked for; "
+                "pass another --output-dir or delete that file"
+            )
+        print(f"[2/4] reusing the backbone pretrained for {pretrained_steps} steps, {backbone}", flush=True)
+    else:
+        print(
+            f"[2/4] pretraining the backbone for {args.pretrain_steps} steps on {args.pretrain_camera} frames ...",
+            flush=True,
+        )
+        _run(
+            [
+                str(BIN / "wrench-act-pretrain-backbone"),
+                f"--repo-id={repo_id}",
+                f"--root={dataset_root}",
+                f"--output={backbone}",
+                f"--camera={args.pretrain_camera}",
+                f"--steps={args.pretrain_steps}",
+            ],
+            out / "pretrain.log",
+        )
+    timings["pretrain_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
     checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
@@ -134,9 +201,9 @@ def demo(args: argparse.Namespace) -> None:
                 f"{train_dir} holds a policy trained for {trained_steps} steps, not the {args.train_steps} asked for; "
                 "pass another --output-dir (the dataset can be copied there and is resumed) or delete that folder"
             )
-        print(f"[2/3] reusing the policy trained for {trained_steps} steps at {checkpoint}", flush=True)
+        print(f"[3/4] reusing the policy trained for {trained_steps} steps at {checkpoint}", flush=True)
     else:
-        print(f"[2/3] training wrench_act for {args.train_steps} steps on {device} (lerobot-train) ...", flush=True)
+        print(f"[3/4] training wrench_act for {args.train_steps} steps on {device} (lerobot-train) ...", flush=True)
         _run(
             [
                 str(BIN / "lerobot-train"),
@@ -148,13 +215,14 @@ def demo(args: argparse.Namespace) -> None:
                 f"--batch_size={args.batch_size}",
                 f"--policy.device={device}",
                 f"--output_dir={train_dir}",
+                *([f"--policy.pretrained_backbone_weights_path={backbone}"] if args.pretrain_steps else []),
             ],
             out / "train.log",
         )
     timings["train_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    print(f"[3/3] evaluating {args.eval_episodes} episodes with lerobot-eval at 50 Hz ...", flush=True)
+    print(f"[4/4] evaluating {args.eval_episodes} episodes with lerobot-eval at 50 Hz ...", flush=True)
     if episode_log.exists():
         episode_log.unlink()
     _run(
@@ -178,6 +246,15 @@ def demo(args: argparse.Namespace) -> None:
     timings["eval_s"] = time.perf_counter() - t
     report = summarize(out, dataset_root, checkpoint, eval_dir, episode_log, timings, args)
     print(report)
+
+
+def _pretrain_summary(out: Path) -> str:
+    """The held-out localisation error of the pretrained backbone, from its report."""
+    reports = sorted((out / "backbone").glob("*.json"))
+    if not reports:
+        return "no report"
+    errors = json.loads(reports[0].read_text()).get("heldout_rms_error_mm", {})
+    return "held-out RMS error " + ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.1f} mm" for k, v in errors.items())
 
 
 def summarize(
@@ -204,14 +281,22 @@ def summarize(
         f"- success rate: {successes}/{n} = {100 * successes / n:.0f} % "
         f"(95 % Wilson CI {100 * lo:.0f}-{100 * hi:.0f} %)",
         f"- median 99th-percentile TCP contact force: {p99:.1f} N",
-        f"- demonstrations: {args.episodes} scripted bilateral episodes, {dataset_root}",
+        f"- demonstrations: {args.episodes} scripted bilateral episodes from seed {args.seed} "
+        f"({args.gen_jobs} shards, shard k from seed + k * {SHARD_SEED_STRIDE}), {dataset_root}",
+        "- backbone: "
+        + (
+            f"pretrained {args.pretrain_steps} steps on {args.pretrain_camera} frames, {_pretrain_summary(out)}"
+            if args.pretrain_steps
+            else "random initialisation"
+        ),
         f"- policy: wrench_act, {args.train_steps} steps, batch {args.batch_size}, checkpoint {checkpoint}",
         f"- evaluation: lerobot-eval, {n} episodes at 50 Hz, {args.n_action_steps} actions per inference, "
         f"seeds from {args.eval_seed}; {eval_dir / 'eval_info.json'}",
         f"- per-episode contact forces: {episode_log}",
         f"- videos: {videos[0] if videos else 'none'}{f' (+{len(videos) - 1} more)' if len(videos) > 1 else ''}",
-        f"- wall time: generate {timings['generate_s']:.0f} s, train {timings['train_s']:.0f} s, "
-        f"eval {timings['eval_s']:.0f} s",
+        f"- wall time: generate {timings['generate_s']:.0f} s, pretrain {timings['pretrain_s']:.0f} s, "
+        f"train {timings['train_s']:.0f} s, eval {timings['eval_s']:.0f} s, "
+        f"total {sum(timings.values()) / 60:.1f} min",
     ]
     report = "\n".join(lines) + "\n"
     (out / "report.md").write_text(report)

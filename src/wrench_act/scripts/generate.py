@@ -27,6 +27,11 @@ STYLES = ("bilateral", "vr")  # bilateral: wrench actions from the leader F/T; v
 
 logger = logging.getLogger(__name__)
 PROGRESS_FILE = "wrench_act_generation.json"
+# A merged dataset's record of its shards: seeds and attempts of each.
+SHARDS_FILE = "wrench_act_shards.json"
+# Shard k of a sharded generation draws its scenes from seed + k * SHARD_SEED_STRIDE on: disjoint from the other
+# shards' as long as no shard needs this many attempts.
+SHARD_SEED_STRIDE = 10_000
 
 
 @dataclass
@@ -229,6 +234,64 @@ def generate(cfg: GenerateConfig) -> Path:
                 f"pushing {cfg.repo_id} to the Hugging Face hub failed ({type(e).__name__}: {e}); "
                 f"the dataset is complete on disk at {cfg.root}, push it again later"
             ) from e
+    return cfg.root
+
+
+def shard_configs(cfg: GenerateConfig, shards: int, work_dir: Path) -> list[GenerateConfig]:
+    """`cfg` split into `shards` datasets under `work_dir`, with disjoint seed ranges and episode counts that sum to
+    `cfg.num_episodes`."""
+    shards = max(1, min(shards, cfg.num_episodes))
+    counts = [cfg.num_episodes // shards + (k < cfg.num_episodes % shards) for k in range(shards)]
+    return [
+        dataclasses.replace(
+            cfg,
+            repo_id=f"{cfg.repo_id}_shard{k}",
+            root=work_dir / f"shard{k}",
+            num_episodes=count,
+            seed=cfg.seed + k * SHARD_SEED_STRIDE,
+            push_to_hub=False,
+            progress=False,
+        )
+        for k, count in enumerate(counts)
+    ]
+
+
+def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
+    """Generate `cfg` as `shards` datasets side by side (one process each, about one per core), then merge them
+    into `cfg.root` with LeRobot's `aggregate_datasets`. Interrupted, the shards resume; the merged dataset
+    appears at `cfg.root` only once it is complete, and the shards are then deleted (their seeds and attempts
+    are kept in `meta/wrench_act_shards.json`)."""
+    import multiprocessing
+    import shutil
+    from concurrent.futures import ProcessPoolExecutor
+
+    from lerobot.datasets.aggregate import aggregate_datasets
+
+    if (cfg.root / "meta" / "info.json").exists():
+        found = json.loads((cfg.root / "meta" / "info.json").read_text())["total_episodes"]
+        if found != cfg.num_episodes:
+            raise InputError(
+                f"--root {cfg.root} holds {found} merged episodes, not the {cfg.num_episodes} asked for; "
+                "choose another folder"
+            )
+        return cfg.root
+    parts = shard_configs(cfg, shards, work_dir)
+    # Spawned workers: each builds its own MuJoCo model and renderer context.
+    with ProcessPoolExecutor(max_workers=len(parts), mp_context=multiprocessing.get_context("spawn")) as pool:
+        list(pool.map(generate, parts))
+    merging = work_dir / "merged"
+    shutil.rmtree(merging, ignore_errors=True)  # a merge that was interrupted starts again
+    aggregate_datasets([p.repo_id for p in parts], cfg.repo_id, roots=[p.root for p in parts], aggr_root=merging)
+    record = [
+        {"repo_id": p.repo_id, "seed": p.seed, **json.loads((p.root / "meta" / PROGRESS_FILE).read_text())}
+        for p in parts
+    ]
+    (merging / "meta" / SHARDS_FILE).write_text(json.dumps(record, indent=1))
+    cfg.root.parent.mkdir(parents=True, exist_ok=True)
+    if cfg.root.exists():
+        cfg.root.rmdir()  # empty: a non-empty root is refused above or by the command's argument check
+    merging.rename(cfg.root)
+    shutil.rmtree(work_dir)
     return cfg.root
 
 
