@@ -17,6 +17,7 @@ R = [
     "--robot.type=ur5e_follower", "--dataset.repo_id=local/rollout_x", "--dataset.root={tmp}/new",
     "--dataset.single_task=x",
 ]
+P = ["--repo-id=local/a", "--root={tmp}/dataset", "--output={tmp}/new/wrist.safetensors"]
 CASES = [
     ("wrench-act-generate", [*G, "--task=bad"], "--task"),
     ("wrench-act-generate", [*G, "--style=bad"], "--style"),
@@ -37,6 +38,14 @@ CASES = [
     ("wrench-act-demo", ["--output-dir={tmp}/new", "--n-action-steps=51"], "--n-action-steps"),
     ("wrench-act-demo", ["--output-dir={tmp}/other"], "--output-dir"),
     ("wrench-act-demo", ["--output-dir={tmp}/new", "--train-config=/nonexistent.json"], "--train-config"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--pretrain-camera=top", "--train-config={tmp}/wrist_only.json"],
+     "--pretrain-camera"),
+    ("wrench-act-demo", ["--output-dir={tmp}/new", "--gen-jobs=20"], "--eval-seed"),
+    ("wrench-act-pretrain-backbone", [*P[:1], "--root=/nonexistent", *P[2:]], "--root"),
+    ("wrench-act-pretrain-backbone", [*P[:2], "--output={tmp}/new/wrist.pth"], "--output"),
+    ("wrench-act-pretrain-backbone", [*P[:2], "--output={tmp}/a_file"], "--output"),
+    ("wrench-act-pretrain-backbone", [*P, "--steps=0"], "--steps"),
+    ("wrench-act-pretrain-backbone", [*P, "--camera=bad"], "--camera"),
     ("wrench-act-fake-ur", ["--host=10.0.0.1"], "--host"),
     ("wrench-act-fake-ur", ["--camera-height=0"], "--camera-height"),
     ("wrench-act-rollout", [*R, "--policy.path=/nonexistent"], "--policy.path"),
@@ -54,6 +63,7 @@ def test_bad_input_is_one_line_naming_the_argument_with_exit_status_2(command, a
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("something else")
     (tmp_path / "a_file").write_text("a file, not a folder")
+    (tmp_path / "wrist_only.json").write_text('{"policy": {"type": "wrench_act", "camera_names": ["wrist"]}}')
     (tmp_path / "dataset" / "meta").mkdir(parents=True)
     (tmp_path / "dataset" / "meta" / "info.json").write_text("{}")
     before = _snapshot(tmp_path)

@@ -23,6 +23,7 @@ from wrench_act.policies.wrench_act.modeling_wrench_act import WrenchACTPolicy
 REPO = Path(__file__).resolve().parents[1]
 SMOKE_CONFIG = REPO / "configs" / "train_wrench_act_cpu_smoke.json"
 PAPER_CONFIG = REPO / "configs" / "train_wrench_act_paper.json"
+CPU_CONFIG = REPO / "configs" / "train_wrench_act_cpu.json"
 REPO_ID = "local/peg_tiny"
 TASK = "Insert the peg into the hole."
 H, W = 48, 64  # recorded image size: small keeps the CLI runs to seconds
@@ -284,6 +285,15 @@ def test_training_config_files_parse_to_the_documented_settings() -> None:
     for name, value in SMOKE_OPTIMIZER_OVERRIDES.items():
         assert getattr(smoke.policy, name) == value, name
 
+    # The CPU recipe (issue 10): a smaller ACT that sees the wrist camera and the state, 10 actions per inference.
+    cpu = TrainPipelineConfig.from_pretrained(str(CPU_CONFIG), cli_args=["--dataset.repo_id=local/x"])
+    assert isinstance(cpu.policy, WrenchACTConfig) and cpu.policy.device == "cpu"
+    assert (cpu.steps, cpu.batch_size) == (1600, 8)
+    assert cpu.policy.camera_names == ["wrist"] and cpu.policy.use_oracle_state is False
+    assert (cpu.policy.dim_model, cpu.policy.dim_feedforward) == (256, 1024)
+    assert (cpu.policy.n_encoder_layers, cpu.policy.n_vae_encoder_layers, cpu.policy.n_decoder_layers) == (2, 2, 1)
+    assert (cpu.policy.chunk_size, cpu.policy.n_action_steps) == (50, 10)
+
 
 # ---------------------------------------------------------------------------------------------------------------
 # End to end through the real CLIs, on a dataset recorded with lerobot-record on the twin.
@@ -357,6 +367,27 @@ def test_train_from_config_file_works(tiny_dataset: Path, tmp_path: Path) -> Non
     train_config = json.loads((ckpt / "train_config.json").read_text())
     assert train_config["batch_size"] == 8 and train_config["steps"] == 2
     assert train_config["policy"]["dim_model"] == 512  # the file keeps ACT's architecture
+
+
+@pytest.mark.slow
+def test_cpu_recipe_trains_from_its_config_file_on_the_wrist_camera_alone(tiny_dataset: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = run_cli(
+        "lerobot-train",
+        f"--config_path={CPU_CONFIG}",
+        f"--dataset.repo_id={REPO_ID}",
+        f"--dataset.root={tiny_dataset}",
+        "--steps=2",
+        "--batch_size=2",
+        "--num_workers=0",
+        f"--output_dir={out}",
+        timeout_s=300,
+    )
+    _assert_clean(proc)
+    ckpt = _assert_checkpoint(out, 2, "wrench_act")
+    config = json.loads((ckpt / "config.json").read_text())
+    assert sorted(config["input_features"]) == ["observation.images.wrist", "observation.state"]
+    assert config["dim_model"] == 256 and config["n_action_steps"] == 10
 
 
 @pytest.mark.slow

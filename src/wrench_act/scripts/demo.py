@@ -66,7 +66,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="new, empty, or an earlier demo's folder (its dataset is resumed)",
     )
     p.add_argument("--task", default="peg_insertion", choices=sorted(OPERATORS))
-    p.add_argument("--episodes", type=positive_int, default=50, help="scripted demonstrations to generate")
+    p.add_argument("--episodes", type=positive_int, default=200, help="scripted demonstrations to generate")
     p.add_argument("--seed", type=non_negative_int, default=0, help="demonstration scenes start from this seed")
     p.add_argument(
         "--gen-jobs",
@@ -77,7 +77,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--pretrain-steps",
         type=non_negative_int,
-        default=300,
+        default=400,
         help="backbone pretraining steps on the demonstrations (0: start from a random backbone)",
     )
     p.add_argument(
@@ -88,10 +88,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--train-config",
         type=existing_file,
-        default=packaged_config("train_wrench_act_cpu_smoke.json"),
-        help="a lerobot-train config (default: the packaged CPU config, configs/train_wrench_act_cpu_smoke.json)",
+        default=packaged_config("train_wrench_act_cpu.json"),
+        help="a lerobot-train config (default: the packaged CPU recipe, configs/train_wrench_act_cpu.json)",
     )
-    p.add_argument("--train-steps", type=positive_int, default=600)
+    p.add_argument("--train-steps", type=positive_int, default=1600)
     p.add_argument("--batch-size", type=positive_int, default=8)
     p.add_argument("--device", default="auto", choices=("auto", "cpu", "cuda", "mps"), help="auto: cuda if present")
     p.add_argument("--eval-episodes", type=positive_int, default=20)
