@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SMALL_DEMO = [
     "--episodes=2",
     "--train-steps=2",
+    "--pretrain-steps=2",
     "--eval-episodes=1",
     "--camera-height=32",
     "--camera-width=48",
@@ -115,7 +116,7 @@ def test_main_job_runs_from_the_installed_wheel_in_every_process(installed: dict
 
     imports = [line.split("\t") for line in log.read_text().splitlines()]
     programs = {program for program, _ in imports}
-    assert {"wrench-act-demo", "lerobot-train", "lerobot-eval"} <= programs, imports
+    assert {"wrench-act-demo", "pretrain_backbone.py", "lerobot-train", "lerobot-eval"} <= programs, imports
     for program, module_file in imports:
         assert Path(module_file).resolve().is_relative_to(target.resolve()), (
             f"{program} imported wrench_act from {module_file}, not from the installed wheel"

@@ -181,7 +181,9 @@ def demo(args: argparse.Namespace) -> None:
         )
         _run(
             [
-                str(BIN / "wrench-act-pretrain-backbone"),
+                sys.executable,  # the very installation this command runs from
+                "-m",
+                "wrench_act.scripts.pretrain_backbone",
                 f"--repo-id={repo_id}",
                 f"--root={dataset_root}",
                 f"--output={backbone}",

@@ -281,6 +281,7 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
         list(pool.map(generate, parts))
     merging = work_dir / "merged"
     shutil.rmtree(merging, ignore_errors=True)  # a merge that was interrupted starts again
+    quiet_ffmpeg_info()  # the merge remuxes every video
     aggregate_datasets([p.repo_id for p in parts], cfg.repo_id, roots=[p.root for p in parts], aggr_root=merging)
     record = [
         {"repo_id": p.repo_id, "seed": p.seed, **json.loads((p.root / "meta" / PROGRESS_FILE).read_text())}

@@ -53,6 +53,8 @@ def main(argv: list[str] | None = None) -> None:
         vision_backbone=a.vision_backbone,
     )
     logging.basicConfig(level=logging.INFO)
+    # Importing LeRobot may already have given the root logger a handler at WARNING: show our progress anyway.
+    logging.getLogger("wrench_act").setLevel(logging.INFO)
 
     def body() -> None:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
