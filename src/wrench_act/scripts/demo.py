@@ -53,6 +53,15 @@ def _trained_steps(checkpoint: Path) -> int:
     return load_training_step(checkpoint.parent / TRAINING_STATE_DIR)
 
 
+def _refuse_other_steps(what: str, found: int, asked: int) -> None:
+    """An earlier run's result is reused only when it has the asked-for steps, never evaluated under another label."""
+    if found != asked:
+        raise InputError(
+            f"{what} for {found} steps, not the {asked} asked for; pass another --output-dir (the dataset can be "
+            "copied there and is reused) or delete it"
+        )
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     from wrench_act.features import CAMERA_NAMES
     from wrench_act.scripts.cli_args import CliParser, existing_file, non_negative_int, output_dir, positive_int
@@ -168,11 +177,7 @@ def demo(args: argparse.Namespace) -> None:
         print("[2/4] no backbone pretraining (--pretrain-steps 0)", flush=True)
     elif backbone.exists():
         pretrained_steps = json.loads(backbone.with_suffix(".json").read_text())["config"]["steps"]
-        if pretrained_steps != args.pretrain_steps:
-            raise InputError(
-                f"{backbone} was pretrained for {pretrained_steps} steps, not the {args.pretrain_steps} asked for; "
-                "pass another --output-dir or delete that file"
-            )
+        _refuse_other_steps(f"{backbone} was pretrained", pretrained_steps, args.pretrain_steps)
         print(f"[2/4] reusing the backbone pretrained for {pretrained_steps} steps, {backbone}", flush=True)
     else:
         print(
@@ -198,11 +203,7 @@ def demo(args: argparse.Namespace) -> None:
     checkpoint = train_dir / "checkpoints" / "last" / "pretrained_model"
     if checkpoint.exists():
         trained_steps = _trained_steps(checkpoint)
-        if trained_steps != args.train_steps:
-            raise InputError(
-                f"{train_dir} holds a policy trained for {trained_steps} steps, not the {args.train_steps} asked for; "
-                "pass another --output-dir (the dataset can be copied there and is resumed) or delete that folder"
-            )
+        _refuse_other_steps(f"{train_dir} holds a policy trained", trained_steps, args.train_steps)
         print(f"[3/4] reusing the policy trained for {trained_steps} steps at {checkpoint}", flush=True)
     else:
         print(f"[3/4] training wrench_act for {args.train_steps} steps on {device} (lerobot-train) ...", flush=True)
