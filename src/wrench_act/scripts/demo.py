@@ -7,7 +7,7 @@
 5. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
    everything is, and write `report.md`.
 
-The defaults finish within about 30 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
+The defaults finish within about 40 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
 `--train-steps`, `--device cuda`, ...), not code changes.
 """
 
