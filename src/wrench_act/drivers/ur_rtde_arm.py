@@ -41,6 +41,8 @@ from wrench_act.spatial import rotvec_to_matrix, unwrap_rotvec
 logger = logging.getLogger(__name__)
 
 ROBOT_MODE_RUNNING, SAFETY_MODE_NORMAL = 7, 1
+# Shortest wait for the safety bits that name why the control script stopped (s).
+FAULT_DIAGNOSIS_MIN_S = 0.1
 # No command is sent once the controller's stream has been silent this many driver periods (see `_run`).
 SILENT_CYCLES_BEFORE_HOLD = 1.5
 FRAME_TYPE_NOT_TRANSFORMED = 2
@@ -258,9 +260,11 @@ class UrRtdeFollowerArm:
 
     def _diagnose(self, problem: str) -> str:
         """Name the cause: the two interfaces' streams of one controller cycle arrive a moment apart, so a stopped
-        script may show before the safety bits that explain it. Wait up to 5 stream periods for them."""
+        script may show before the safety bits that explain it. Wait up to 5 stream periods for them, and at
+        least `FAULT_DIAGNOSIS_MIN_S`: on a starved host the receive stream lags further (the script has already
+        stopped the arm, so waiting moves nothing)."""
         r = self._receive
-        deadline = time.monotonic() + 5.0 / self.settings.frequency_hz
+        deadline = time.monotonic() + max(5.0 / self.settings.frequency_hz, FAULT_DIAGNOSIS_MIN_S)
         while True:
             if r.isEmergencyStopped():
                 return "emergency stop"
