@@ -43,7 +43,9 @@ def checkpoints(train_dir: Path) -> list[tuple[int, Path]]:
     return sorted(found)
 
 
-def evaluate(model: Path, args: argparse.Namespace, work: Path) -> dict:
+def run_eval(model: Path, args: argparse.Namespace, work: Path, extra_args: list[str]) -> tuple[list[dict], float]:
+    """Stock `lerobot-eval` of `model` on `args.episodes` seeds from `args.eval_seed`: our env's episode log (one
+    dict per episode, in seed order) and the evaluation's wall time (s)."""
     log = work / "episodes.jsonl"
     if log.exists():
         log.unlink()
@@ -60,7 +62,7 @@ def evaluate(model: Path, args: argparse.Namespace, work: Path) -> dict:
         "--eval.batch_size=1",
         f"--seed={args.eval_seed}",
         f"--output_dir={work / 'eval'}",
-        *args.eval_args,
+        *extra_args,
     ]
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "HF_HUB_OFFLINE": "1"}
     t0 = time.perf_counter()
@@ -70,6 +72,11 @@ def evaluate(model: Path, args: argparse.Namespace, work: Path) -> dict:
         tail = "\n".join((work / "eval.log").read_text().splitlines()[-30:])
         raise RuntimeError(f"lerobot-eval failed on {model} (exit {proc.returncode}):\n{tail}")
     episodes = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    return episodes, time.perf_counter() - t0
+
+
+def summarize(episodes: list[dict], wall_s: float) -> dict:
+    """Successes, rate with its 95 % Wilson interval, median per-episode p99 contact force (N), wall time (s)."""
     n, ok = len(episodes), sum(e["success"] for e in episodes)
     lo, hi = wilson_interval(ok, n)
     return {
@@ -79,8 +86,12 @@ def evaluate(model: Path, args: argparse.Namespace, work: Path) -> dict:
         "ci_low": round(lo, 4),
         "ci_high": round(hi, 4),
         "median_p99_force_n": round(float(np.median([e["p99_force_n"] for e in episodes])), 2),
-        "eval_wall_s": round(time.perf_counter() - t0, 1),
+        "eval_wall_s": round(wall_s, 1),
     }
+
+
+def evaluate(model: Path, args: argparse.Namespace, work: Path) -> dict:
+    return summarize(*run_eval(model, args, work, args.eval_args))
 
 
 def plot(rows: list[dict], png: Path, title: str) -> None:

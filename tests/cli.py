@@ -1,5 +1,6 @@
 """Run the real, installed LeRobot CLIs in a subprocess, offline and headless; serve helper processes."""
 
+import json
 import os
 import signal
 import subprocess
@@ -24,6 +25,24 @@ def run_cli(name: str, *args: str, timeout_s: float = 600.0, cwd: Path | None = 
         env=env,
         cwd=cwd,
     )
+
+
+def generate_dataset(
+    root: Path, repo_id: str, num_episodes: int, seed: int, height: int, width: int, *extra: str
+) -> dict:
+    """Record scripted peg demonstrations with `wrench-act-generate` into `root`; the dataset's features."""
+    proc = run_cli(
+        "wrench-act-generate",
+        f"--repo-id={repo_id}",
+        f"--root={root}",
+        f"--num-episodes={num_episodes}",
+        f"--seed={seed}",
+        f"--camera-height={height}",
+        f"--camera-width={width}",
+        *extra,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    return json.loads((root / "meta" / "info.json").read_text())["features"]
 
 
 def default_sigint() -> None:

@@ -9,7 +9,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
-from tests.cli import run_cli
+from tests.cli import generate_dataset, run_cli
 from wrench_act.features import STATE_NAMES
 from wrench_act.policies.wrench_act.backbone_pretraining import relative_object_positions
 
@@ -30,17 +30,7 @@ def test_targets_are_object_positions_relative_to_the_tcp_in_metres() -> None:
 
 
 def _generate(root: Path, *extra: str) -> None:
-    proc = run_cli(
-        "wrench-act-generate",
-        "--repo-id=local/bb",
-        f"--root={root}",
-        "--num-episodes=2",
-        "--seed=3",
-        f"--camera-height={H}",
-        f"--camera-width={W}",
-        *extra,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:]
+    generate_dataset(root, "local/bb", 2, 3, H, W, *extra)
 
 
 @pytest.mark.slow

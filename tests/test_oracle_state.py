@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from lerobot.utils.constants import OBS_ENV_STATE
 
-from tests.cli import run_cli
+from tests.cli import generate_dataset
 from wrench_act.envs import WrenchActSimEnvConfig
 from wrench_act.features import CAMERA_NAMES, ORACLE_STATE_FEATURE
 from wrench_act.sim.config_twin import TwinConfig
@@ -26,18 +26,7 @@ def _hole_for_scene(seed: int) -> np.ndarray:
 
 
 def _generate(root: Path, *extra: str) -> dict:
-    proc = run_cli(
-        "wrench-act-generate",
-        "--repo-id=local/oracle_test",
-        f"--root={root}",
-        "--num-episodes=1",
-        f"--seed={SEED}",
-        f"--camera-height={H}",
-        f"--camera-width={W}",
-        *extra,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:]
-    return json.loads((root / "meta" / "info.json").read_text())["features"]
+    return generate_dataset(root, "local/oracle_test", 1, SEED, H, W, *extra)
 
 
 @pytest.fixture(scope="module")

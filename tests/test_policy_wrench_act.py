@@ -184,11 +184,71 @@ _MEAN_STD_ALL = {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ACTION": "MEAN_STD"
         ({"vision_backbone": "vit_b_16"}, ValueError, "ResNet"),
         ({"n_obs_steps": 2}, ValueError, "observation steps"),
         ({"temporal_ensemble_coeff": 0.01, "n_action_steps": 10}, NotImplementedError, "temporal ensembling"),
+        # The simulated-time schedule for lerobot-eval:
+        ({"inference_hz": 0.0}, ValueError, "inference_hz"),
+        ({"inference_hz": 60.0}, ValueError, "inference_hz"),
+        ({"inference_latency_s": -0.02}, ValueError, "inference_latency_s"),
+        ({"inference_latency_s": float("nan")}, ValueError, "inference_latency_s"),
+        ({"temporal_ensemble_coeff": 0.01, "inference_hz": 50.0}, ValueError, "temporal ensembling"),
+        ({"inference_hz": 1.0, "chunk_size": 40}, ValueError, "more than `chunk_size`"),
+        ({"inference_hz": 5.0, "inference_latency_s": 0.9}, ValueError, "more than `chunk_size`"),
     ],
 )
 def test_invalid_config_values_raise_clear_errors(overrides: dict, error: type, match: str) -> None:
     with pytest.raises(error, match=match):
         WrenchACTConfig(device="cpu", **overrides)
+
+
+def _stamped_chunks(policy: WrenchACTPolicy) -> list[int]:
+    """Make `policy` predict chunks whose action k of inference n is n * 1000 + k (every axis); the steps at
+    which it was queried."""
+    queried: list[int] = []
+
+    def predict(batch: dict) -> torch.Tensor:
+        n = len(queried)
+        queried.append(policy._step_schedule.step)
+        stamps = n * 1000.0 + torch.arange(policy.config.chunk_size, dtype=torch.float32)
+        return stamps[None, :, None].expand(1, -1, 7).clone()
+
+    policy.predict_action_chunk = predict
+    return queried
+
+
+@pytest.mark.parametrize(("inference_hz", "steps_per_query"), [(50.0, 1), (5.0, 10), (1.0, 50)])
+def test_inference_hz_queries_at_that_rate_and_runs_the_chunk_open_loop_between(
+    inference_hz: float, steps_per_query: int
+) -> None:
+    policy = WrenchACTPolicy(_config(inference_hz=inference_hz, n_action_steps=1, **SMALL))
+    queried = _stamped_chunks(policy)
+    policy.reset()
+    executed = [int(policy.select_action({})[0, 0]) for _ in range(100)]
+    assert queried == list(range(0, 100, steps_per_query))
+    assert executed == [(t // steps_per_query) * 1000 + t % steps_per_query for t in range(100)]
+    policy.reset()  # a new episode queries at its first step again
+    policy.select_action({})
+    assert queried[-1] == 0 and len(queried) == 100 // steps_per_query + 1
+
+
+def test_30_hz_queries_thirty_times_per_second_in_steps_of_two_two_one() -> None:
+    policy = WrenchACTPolicy(_config(inference_hz=30.0, **SMALL))
+    queried = _stamped_chunks(policy)
+    policy.reset()
+    for _ in range(50):
+        policy.select_action({})
+    assert len(queried) == 30
+    assert [b - a for a, b in zip(queried[:6], queried[1:7], strict=True)] == [2, 2, 1, 2, 2, 1]
+
+
+def test_inference_latency_executes_the_previous_chunk_s_action_for_now_until_the_new_one_arrives() -> None:
+    # 61 ms at 50 Hz: a chunk is executable 4 steps after its observation; a query every step.
+    policy = WrenchACTPolicy(_config(inference_hz=50.0, inference_latency_s=0.061, **SMALL))
+    _stamped_chunks(policy)
+    policy.reset()
+    executed = [int(policy.select_action({})[0, 0]) for _ in range(10)]
+    # Steps 0-4: the episode's first chunk (observed at step 0, the episode waited for it), index = step; from
+    # step 5 on, the chunk observed 4 steps earlier, at its index 4.
+    assert executed[:5] == [0, 1, 2, 3, 4]
+    assert executed[5:] == [n * 1000 + 4 for n in range(1, 6)]
 
 
 def test_wrench_act_is_stock_act_architecture() -> None:

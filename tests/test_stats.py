@@ -2,7 +2,13 @@
 
 import pytest
 
-from wrench_act.stats import compare_success_rates, fisher_exact_test, two_proportion_z_test, wilson_interval
+from wrench_act.stats import (
+    compare_success_rates,
+    fisher_exact_test,
+    mcnemar_exact_test,
+    two_proportion_z_test,
+    wilson_interval,
+)
 
 
 def test_wilson_interval_matches_the_textbook_value() -> None:
@@ -33,3 +39,12 @@ def test_paper_rule_uses_fisher_when_an_expected_count_is_below_five() -> None:
     assert compare_success_rates(37, 50, 3, 50)[0] == "z"
     test, p = compare_success_rates(1, 50, 3, 50)
     assert test == "fisher" and p > 0.05
+
+
+def test_mcnemar_exact_test_is_the_two_sided_binomial_tail_of_the_discordant_seeds() -> None:
+    # 1 seed only A solved, 6 only B: P = 2 * (C(7,0) + C(7,1)) / 2^7 = 16 / 128.
+    assert mcnemar_exact_test(1, 6) == pytest.approx(0.125)
+    assert mcnemar_exact_test(6, 1) == pytest.approx(0.125)
+    assert mcnemar_exact_test(0, 0) == 1.0
+    assert mcnemar_exact_test(3, 3) == 1.0
+    assert mcnemar_exact_test(0, 10) == pytest.approx(2 / 1024)

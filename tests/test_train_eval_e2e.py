@@ -93,6 +93,34 @@ def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces
     assert videos and videos[0].stat().st_size > 1000
 
 
+def test_lerobot_eval_takes_the_inference_rate_and_latency_knobs_for_a_trained_checkpoint(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    log = tmp_path / "episodes.jsonl"
+    proc = run_cli(
+        "lerobot-eval",
+        f"--policy.path={checkpoint}",
+        "--policy.device=cpu",
+        "--policy.inference_hz=15",
+        "--policy.inference_latency_s=0.06",
+        "--env.type=wrench_act_sim",
+        "--env.task=peg_insertion",
+        f"--env.camera_height={H}",
+        f"--env.camera_width={W}",
+        "--env.episode_length=25",
+        f"--env.episode_log={log}",
+        "--eval.n_episodes=1",
+        "--eval.batch_size=1",
+        f"--output_dir={tmp_path / 'eval'}",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    (episode,) = [json.loads(line) for line in log.read_text().splitlines()]
+    assert episode["steps"] == 25
+    # The checkpoint itself was trained (and saved) with ACT's queue of n_action_steps actions.
+    saved = json.loads((checkpoint / "config.json").read_text())
+    assert saved.get("inference_hz") is None and saved.get("inference_latency_s", 0.0) == 0.0
+
+
 def _rollout(checkpoint: Path):
     """Stock lerobot-rollout of the checkpoint on the follower twin for 1 s at 50 Hz."""
     return run_cli(

@@ -71,3 +71,18 @@ def compare_success_rates(successes_a: int, n_a: int, successes_b: int, n_b: int
     if min(expected) < 5.0:
         return "fisher", fisher_exact_test(successes_a, n_a, successes_b, n_b)
     return "z", two_proportion_z_test(successes_a, n_a, successes_b, n_b)
+
+
+def mcnemar_exact_test(only_a: int, only_b: int) -> float:
+    """Two-sided exact McNemar p-value for two policies run on the same seeds.
+
+    `only_a`: seeds that only policy A solved; `only_b`: seeds that only B solved. Seeds both (or neither) solved
+    carry no information on the difference. Under H0 each discordant seed is A's with probability 1/2.
+    """
+    if only_a < 0 or only_b < 0:
+        raise ValueError("discordant counts cannot be negative")
+    n, k = only_a + only_b, min(only_a, only_b)
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
+    return min(1.0, 2.0 * tail)

@@ -25,6 +25,10 @@ class WrenchActSimEnvConfig(EnvConfig):
     (`action_space="wrench"`, default) or a TCP pose executed by the impedance law (`action_space="pose"`).
 
     Camera sizes must match the dataset the policy was trained on (`--env.camera_height/width`).
+
+    The env is stepped once per 50 Hz control period and waits for the policy. How often the policy is queried
+    is the policy's choice (its `select_action` owns the action queue): for `wrench_act`, `--policy.inference_hz`,
+    `--policy.inference_latency_s`, `--policy.n_action_steps` and `--policy.temporal_ensemble_coeff`.
     """
 
     task: str | None = "peg_insertion"

@@ -117,6 +117,21 @@ def new_dir(text: str) -> Path:
     return path
 
 
+def new_file(suffix: str) -> Callable[[str], Path]:
+    """An output file that does not exist yet, ends in `suffix` (for example ".safetensors") and can be created."""
+
+    def check(text: str) -> Path:
+        path = Path(text)
+        if path.suffix != suffix:
+            raise argparse.ArgumentTypeError(f"{text} does not end in {suffix}")
+        if path.exists():
+            raise argparse.ArgumentTypeError(f"{text} exists; give a new file")
+        _check_creatable(path.parent, text)
+        return path
+
+    return check
+
+
 def _check_creatable(path: Path, text: str) -> None:
     ancestor = path
     while not ancestor.exists():

@@ -7,34 +7,27 @@ as a `.safetensors` file for `lerobot-train --policy.pretrained_backbone_weights
 """
 
 import logging
-from pathlib import Path
 
 from wrench_act.policies.wrench_act.backbone_pretraining import BackbonePretrainingConfig
 
 
-def _weights_file(text: str) -> Path:
-    import argparse
-
-    from wrench_act.scripts.cli_args import _check_creatable
-
-    path = Path(text)
-    if path.suffix != ".safetensors":
-        raise argparse.ArgumentTypeError(f"{text} does not end in .safetensors")
-    if path.exists():
-        raise argparse.ArgumentTypeError(f"{text} exists; give a new file")
-    _check_creatable(path.parent, text)
-    return path
-
-
 def main(argv: list[str] | None = None) -> None:
     from wrench_act.features import CAMERA_NAMES
-    from wrench_act.scripts.cli_args import CliParser, InputError, dataset_dir, positive_float, positive_int, run
+    from wrench_act.scripts.cli_args import (
+        CliParser,
+        InputError,
+        dataset_dir,
+        new_file,
+        positive_float,
+        positive_int,
+        run,
+    )
 
     d = BackbonePretrainingConfig()
     p = CliParser(prog="wrench-act-pretrain-backbone", description=__doc__.splitlines()[0])
     p.add_argument("--repo-id", required=True, help="the dataset's repo id")
     p.add_argument("--root", required=True, type=dataset_dir, help="a local dataset folder (never the hub)")
-    p.add_argument("--output", required=True, type=_weights_file, help="a new .safetensors file")
+    p.add_argument("--output", required=True, type=new_file(".safetensors"), help="a new .safetensors file")
     p.add_argument("--camera", default=d.camera, choices=CAMERA_NAMES)
     p.add_argument("--steps", type=positive_int, default=d.steps)
     p.add_argument("--batch-size", type=positive_int, default=d.batch_size)

@@ -82,7 +82,11 @@ def relative_object_positions(state: np.ndarray, env_state: np.ndarray, state_na
 
 
 def load_localisation_frames(dataset, camera: str, frame_stride: int) -> LocalisationFrames:
-    """Decode every `frame_stride`-th frame of `camera` from a `LeRobotDataset` with an oracle state."""
+    """Decode every `frame_stride`-th frame of `camera` from a `LeRobotDataset` with an oracle state.
+
+    All of them are held in memory as uint8, 3 x H x W bytes each: 200 peg demonstrations at stride 2 make
+    about 21k frames, 0.8 GB at 96 x 128 and 4.8 GB at 240 x 320. Raise `frame_stride` for larger images.
+    """
     from lerobot.datasets.video_utils import decode_video_frames
 
     features = dataset.meta.features

@@ -6,6 +6,7 @@ sibling `processor_wrench_act` module by replacing `configuration_` in this modu
 """
 
 import logging
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from lerobot.policies.act.configuration_act import ACTConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
 
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.policies.wrench_act.step_schedule import max_chunk_index
 
 logger = logging.getLogger(__name__)
 
@@ -68,6 +70,12 @@ class WrenchACTConfig(ACTConfig):
     downloading behaviour for machines that have network access.
 
     Args (beyond `ACTConfig`):
+        inference_hz: For `lerobot-eval`: query the policy at exactly this rate in simulated time (the paper's
+            50, 30, 15, 5, 1 Hz ablation), the control steps between queries executing the chunk open loop. Set,
+            it replaces `n_action_steps`. The robot rollout has its own `--inference_hz`.
+        inference_latency_s: For `lerobot-eval`: each chunk becomes executable this long after its observation
+            (rounded up to whole control steps), and each step executes the action predicted for its own time,
+            as asynchronous inference does on a robot.
         control_fps: The control / dataset rate the chunking defaults are meant for. A dataset recorded at a
             different rate only logs a warning (the chunk then spans `chunk_size / fps` seconds).
         pretrained_backbone_weights_path: Local file with ResNet weights for the vision backbone, or None.
@@ -82,6 +90,11 @@ class WrenchACTConfig(ACTConfig):
     chunk_size: int = 50
     n_action_steps: int = 1
     control_fps: int = 50
+    # Run-time schedule in simulated time for `lerobot-eval` (see `step_schedule`); None / 0 keep ACT's queue.
+    # Queries per second (<= control_fps), the steps between them open loop; replaces n_action_steps when set.
+    inference_hz: float | None = None
+    # Seconds from an observation to its chunk's first executable step (asynchronous inference on a robot).
+    inference_latency_s: float = 0.0
 
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {
@@ -121,6 +134,7 @@ class WrenchACTConfig(ACTConfig):
                 "attention."
             )
 
+        self._validate_inference_schedule()
         if self.use_oracle_state:
             # Object positions vary by centimetres around half a metre: standardised, like the state.
             self.normalization_mapping.setdefault("ENV", NormalizationMode.MEAN_STD)
@@ -136,6 +150,26 @@ class WrenchACTConfig(ACTConfig):
                 raise ValueError(f"`{name}` has duplicate entries: {duplicates}.")
         if self.check_feature_layout and not self.action_names:
             raise ValueError("`action_names` must not be empty when `check_feature_layout` is true.")
+
+    def _validate_inference_schedule(self) -> None:
+        if self.inference_hz is not None and not 0.0 < self.inference_hz <= self.control_fps:
+            raise ValueError(
+                f"`inference_hz` must lie in (0, control_fps = {self.control_fps}]. Got {self.inference_hz}."
+            )
+        if not (math.isfinite(self.inference_latency_s) and self.inference_latency_s >= 0.0):
+            raise ValueError(f"`inference_latency_s` must be a finite number >= 0. Got {self.inference_latency_s}.")
+        if self.temporal_ensemble_coeff is not None and (self.inference_hz or self.inference_latency_s):
+            raise ValueError(
+                "temporal ensembling infers every step without delay: leave `inference_hz` and "
+                "`inference_latency_s` unset with `temporal_ensemble_coeff`."
+            )
+        hz = self.inference_hz if self.inference_hz is not None else self.control_fps
+        needed = max_chunk_index(hz, self.control_fps, self.inference_latency_s) + 1
+        if needed > self.chunk_size:
+            raise ValueError(
+                f"`inference_hz`={hz} with `inference_latency_s`={self.inference_latency_s} executes up to {needed} "
+                f"actions of a chunk, more than `chunk_size` ({self.chunk_size})."
+            )
 
     def _validate_normalization_mapping(self) -> None:
         valid_keys = {ft.name for ft in FeatureType}

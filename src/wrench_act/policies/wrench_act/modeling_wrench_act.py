@@ -1,4 +1,5 @@
-"""`WrenchACTPolicy`: LeRobot's `ACTPolicy`, unchanged, plus offline backbone initialisation from a local file.
+"""`WrenchACTPolicy`: LeRobot's `ACTPolicy`, unchanged, plus offline backbone initialisation from a local file
+and, for `lerobot-eval`, the rollout's inference rate and latency in simulated time (`step_schedule`).
 
 LeRobot resolves this class by name from `WrenchACTConfig` (`configuration_` -> `modeling_`, `Config` -> `Policy`).
 The network, loss, action queue and optimizer groups are ACT's; nothing here changes the architecture.
@@ -16,6 +17,7 @@ from lerobot.policies.act.modeling_act import ACTPolicy
 from torch import nn
 
 from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig
+from wrench_act.policies.wrench_act.step_schedule import StepSchedule
 
 logger = logging.getLogger(__name__)
 
@@ -86,6 +88,27 @@ class WrenchACTPolicy(ACTPolicy):
                 config.chunk_size,
                 config.chunk_size / fps,
             )
+
+        self._step_schedule = (
+            StepSchedule(config.inference_hz or config.control_fps, config.control_fps, config.inference_latency_s)
+            if config.inference_hz is not None or config.inference_latency_s > 0.0
+            else None
+        )
+
+    def reset(self) -> None:
+        super().reset()
+        schedule = getattr(self, "_step_schedule", None)  # ACTPolicy.__init__ resets before it exists
+        if schedule is not None:
+            schedule.reset()
+
+    @torch.no_grad()
+    def select_action(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """ACT's action queue, or with `inference_hz` / `inference_latency_s` set, the simulated-time schedule."""
+        if self._step_schedule is None:
+            return super().select_action(batch)
+        self.eval()
+        chunk = self.predict_action_chunk(batch) if self._step_schedule.wants_inference() else None
+        return self._step_schedule.action(chunk)
 
     @classmethod
     def from_pretrained(cls, *args: Any, **kwargs: Any) -> WrenchACTPolicy:
