@@ -150,7 +150,8 @@ def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrup
     time.sleep(0.3)  # into the second episode
     proc.send_signal(signal.SIGINT)
     output, _ = proc.communicate(timeout=60)
-    assert proc.returncode != 0, "the interruption should end the run"
+    assert proc.returncode == 130, "the interruption ends the run with the shell's SIGINT status"
+    assert output.strip().splitlines()[-1] == "wrench-act-generate: interrupted", output[-2000:]
     kept = json.loads(progress.read_text())
     assert 1 <= len(kept["attempts"]) < 3, kept
 

@@ -2,13 +2,16 @@
 against `wrench-act-fake-ur`, and the rollout loop's safety when the policy stalls."""
 
 import json
+import os
+import signal
+import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.cli import run_cli
+from tests.cli import BIN, default_sigint, run_cli
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
@@ -98,6 +101,41 @@ def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoi
     (episode,) = json.loads((tmp_path / "timing.json").read_text())["episodes"]
     assert_rollout_dataset(tmp_path / "rollout", episodes=1, frames=episode["steps"])
     assert "motion force" not in status, f"force mode outlived the rollout: {status}"
+
+
+def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(checkpoint: Path, tmp_path: Path) -> None:
+    """SIGINT (Ctrl-C) during episode 2 of 3: force mode stops, episode 1 stays in a dataset stock LeRobotDataset
+    reads, and the command ends with one line and the shell's SIGINT status, without a traceback."""
+    from lerobot.datasets import LeRobotDataset
+
+    root, log = tmp_path / "rollout", tmp_path / "rollout.log"
+    args = rollout_args(checkpoint, root, tmp_path / "timing.json", 3, 3.0)
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [str(BIN / "wrench-act-rollout"), *args, "--inference.mode=async"],
+            stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=default_sigint,
+        )
+        try:
+            deadline = time.monotonic() + 240
+            while "episode 0: " not in log.read_text():
+                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()[-3000:]
+                time.sleep(0.1)
+            time.sleep(1.0)  # into episode 2
+            proc.send_signal(signal.SIGINT)
+            proc.wait(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    text = log.read_text()
+    assert proc.returncode == 130, text[-3000:]
+    assert "Traceback" not in text, text[-3000:]
+    assert "force mode stopped" in text, text[-3000:]
+    assert text.strip().splitlines()[-1] == "wrench-act-rollout: interrupted; the episode in progress was dropped"
+    ds = LeRobotDataset("local/rollout_peg", root=root)
+    assert ds.num_episodes == 1
+    assert ds[ds.num_frames - 1]["episode_index"].item() == 0
 
 
 def test_stalled_policy_releases_the_arm_to_zero_wrench_plus_damping(make_follower) -> None:

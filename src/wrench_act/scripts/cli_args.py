@@ -11,6 +11,7 @@ from pathlib import Path
 
 DEBUG_ENV = "WRENCH_ACT_DEBUG"
 USAGE_ERROR = 2
+INTERRUPTED = 130  # the shell's status for a command ended by SIGINT (Ctrl-C)
 
 
 class InputError(ValueError):
@@ -25,9 +26,15 @@ class CliParser(argparse.ArgumentParser):
 
 
 def run(prog: str, main: Callable[[], None]) -> None:
-    """Run a command's body; an `InputError` becomes one line and exit status 2."""
+    """Run a command's body; an `InputError` becomes one line and exit status 2, Ctrl-C one line and 130 (the
+    body's own clean-up has run by then: what it saved stays saved)."""
     try:
         main()
+    except KeyboardInterrupt:
+        if os.environ.get(DEBUG_ENV) == "1":
+            raise
+        sys.stderr.write(f"{prog}: interrupted\n")
+        raise SystemExit(INTERRUPTED) from None
     except InputError as exc:
         if os.environ.get(DEBUG_ENV) == "1":
             raise

@@ -33,7 +33,7 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.robots import RobotConfig
 
 from wrench_act.rollout.schedule import InferenceSchedule
-from wrench_act.scripts.cli_args import DEBUG_ENV, USAGE_ERROR
+from wrench_act.scripts.cli_args import DEBUG_ENV, INTERRUPTED, USAGE_ERROR
 
 logger = logging.getLogger(__name__)
 
@@ -172,6 +172,7 @@ def rollout(cfg: RolloutConfig):
         dataset.finalize()
         if robot.is_connected:
             robot.disconnect()
+        logger.info("%s keeps %d saved episodes", cfg.dataset.root or cfg.dataset.repo_id, dataset.num_episodes)
         if listener is not None:
             listener.stop()
         if cfg.timing_log_path is not None:
@@ -200,6 +201,10 @@ def main() -> None:
     register_third_party_plugins()
     try:
         rollout()
+    except KeyboardInterrupt:
+        # The rollout's own clean-up has run: force mode stopped, the saved episodes finalized (logged above).
+        sys.stderr.write("wrench-act-rollout: interrupted; the episode in progress was dropped\n")
+        raise SystemExit(INTERRUPTED) from None
     except Exception as exc:
         if _PARSED["config"] or os.environ.get(DEBUG_ENV) == "1":
             raise
