@@ -84,9 +84,12 @@ class RolloutConfig:
             raise ValueError("--policy.path is required: a lerobot-train checkpoint's pretrained_model folder")
         if self.robot.type != "ur5e_follower":
             raise ValueError(f"wrench-act-rollout drives ur5e_follower, not {self.robot.type!r}")
-        if self.robot.backend == "twin" and self.robot.twin_physics.clock != "wall":
-            logger.info("twin backend: simulated time follows the wall clock during a rollout")
-            self.robot.twin_physics.clock = "wall"
+        if self.robot.backend == "twin":
+            # As on the arm: time runs on while the loop computes, and the cameras stream on their own.
+            if self.robot.twin_physics.clock != "wall":
+                logger.info("twin backend: simulated time follows the wall clock during a rollout")
+                self.robot.twin_physics.clock = "wall"
+            self.robot.twin_physics.render_in_background = True
 
     @classmethod
     def __get_path_fields__(cls) -> list[str]:

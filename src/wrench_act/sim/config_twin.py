@@ -15,6 +15,10 @@ class TwinPhysics:
     # (recording, lerobot-eval). "wall": simulated time follows the wall clock, the held command running on while
     # the caller is slow, as a real arm does (rollouts, so timing means the same as on hardware).
     clock: TwinClock = "lockstep"
+    # Render the cameras in a thread of their own while the caller's step runs; each observation then shows the
+    # previous observation's state (one control period of camera latency), deterministically. Off: the current
+    # state, rendered on the caller's critical path. Rollouts turn it on, as real cameras stream on their own.
+    render_in_background: bool = False
     # Policy / teleoperation period (s): in lockstep each command is held for this long (50 Hz).
     control_period_s: float = 0.02
     # Force-mode inner loop period (s); one physics step per cycle, 500 Hz as on the UR5e.

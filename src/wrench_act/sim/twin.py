@@ -14,6 +14,8 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from wrench_act.features import CAMERA_NAMES
+from wrench_act.sim.background_renderer import BackgroundRenderer
 from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.force_mode_controller import ForceModeController
 from wrench_act.sim.tasks import Task, make_task
@@ -51,6 +53,7 @@ class Ur5eTwin:
             config.force_mode, config.physics.admittance, config.physics.inner_period_s
         )
         self._renderer: mujoco.Renderer | None = None
+        self._background: BackgroundRenderer | None = None
         self._rng = np.random.default_rng(config.seed)
         self.scene_seed: int | None = config.seed  # the seed the current scene was drawn from
         self.episode_index = -1
@@ -274,7 +277,14 @@ class Ur5eTwin:
 
     # -------------------------------------------------------------------------------------------- rendering
     def render(self, camera: str) -> np.ndarray:
-        """RGB image (H, W, 3) uint8 from one of the scene cameras."""
+        """RGB image (H, W, 3) uint8 from one of the scene cameras: of the current state, or with
+        `physics.render_in_background` of the previous observation's state (see `background_renderer`)."""
+        if self.config.physics.render_in_background:
+            if self._background is None:
+                self._background = BackgroundRenderer(
+                    self.model, self.config.image_height, self.config.image_width, CAMERA_NAMES
+                )
+            return self._background.frames(self.data, (self.episode_index, self.time_s))[camera]
         if self._renderer is None:
             _free_orphaned_renderers()
             self._renderer = mujoco.Renderer(self.model, self.config.image_height, self.config.image_width)
@@ -290,6 +300,9 @@ class Ur5eTwin:
         return self._renderer.render()
 
     def close(self) -> None:
+        if self._background is not None:
+            self._background.close()
+            self._background = None
         if self._renderer is not None:
             self._renderer_finalizer.detach()
             _free_renderer(self._renderer)
