@@ -1,6 +1,7 @@
 """Twin speed: real-time factor without rendering and with three cameras, and whether lerobot-record holds 50 Hz.
 
-Run: `.venv/bin/python benchmarks/bench_twin.py` (about 2 minutes). Prints medians over repeats and the machine.
+Run: `.venv/bin/python benchmarks/bench_twin.py` (about 3 minutes; `--record-only` skips the real-time factors).
+Prints medians over repeats and the machine.
 """
 
 import json
@@ -44,8 +45,9 @@ def real_time_factor(cameras: bool, height: int, width: int, sim_seconds: float 
     return statistics.median(factors)
 
 
-def record_rate(height: int, width: int, episodes: int = 2, episode_s: int = 5) -> dict:
-    """Run stock lerobot-record at 50 Hz and compare recorded frames with the wall-clock target."""
+def record_rate(height: int, width: int, background: bool, episodes: int = 2, episode_s: int = 5) -> dict:
+    """Run stock lerobot-record at 50 Hz and compare recorded frames with the wall-clock target; `background`:
+    the twin's cameras render off the loop (`--robot.twin_physics.render_in_background`)."""
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp) / "ds"
         env = {**os.environ, "HF_HUB_OFFLINE": "1"}
@@ -54,6 +56,7 @@ def record_rate(height: int, width: int, episodes: int = 2, episode_s: int = 5) 
             "--robot.type=ur5e_follower",
             f"--robot.camera_height={height}",
             f"--robot.camera_width={width}",
+            f"--robot.twin_physics.render_in_background={str(background).lower()}",
             "--teleop.type=ur5e_bilateral_leader",
             "--dataset.repo_id=local/bench_record",
             f"--dataset.root={root}",
@@ -85,18 +88,21 @@ def main() -> None:
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"python {platform.python_version()}"
     )
-    no_render = real_time_factor(cameras=False, height=240, width=320)
-    print(f"real-time factor, no rendering:              {no_render:6.1f}x  (target >= 20x)")
-    default_cams = real_time_factor(cameras=True, height=240, width=320)
-    print(f"real-time factor, 3 cameras 240x320:         {default_cams:6.1f}x  (target >= 1x)")
-    small_cams = real_time_factor(cameras=True, height=96, width=128)
-    print(f"real-time factor, 3 cameras 96x128:          {small_cams:6.1f}x")
+    if "--record-only" not in sys.argv[1:]:
+        no_render = real_time_factor(cameras=False, height=240, width=320)
+        print(f"real-time factor, no rendering:              {no_render:6.1f}x  (target >= 20x)")
+        default_cams = real_time_factor(cameras=True, height=240, width=320)
+        print(f"real-time factor, 3 cameras 240x320:         {default_cams:6.1f}x  (target >= 1x)")
+        small_cams = real_time_factor(cameras=True, height=96, width=128)
+        print(f"real-time factor, 3 cameras 96x128:          {small_cams:6.1f}x")
     for h, w in ((240, 320), (96, 128)):
-        r = record_rate(h, w)
-        print(
-            f"lerobot-record 50 Hz, 3 cameras {h}x{w}: {r['frames']}/{r['target']} frames "
-            f"({100 * r['ratio']:.0f} % of the 50 Hz target), {r['slow_loop_warnings']} slow-loop warnings"
-        )
+        for background in (False, True):
+            r = record_rate(h, w, background)
+            where = "cameras off the loop" if background else "cameras in the loop "
+            print(
+                f"lerobot-record 50 Hz, 3 cameras {h}x{w}, {where}: {r['frames']}/{r['target']} frames "
+                f"({100 * r['ratio']:.1f} % of the 50 Hz target), {r['slow_loop_warnings']} slow-loop warnings"
+            )
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@ diagnosis and the paper's inference-frequency question).
 
 Each mode is one stock `lerobot-eval` run of the same `pretrained_model` on the same `--episodes` seeds from
 `--eval-seed` (scene seeds never used in training), at 50 Hz in simulated time:
-- `chunk10`: 10 actions per inference (an inference every 200 ms);
+- `chunk10`: 10 actions per inference (an inference every 200 ms); `chunk20`: 20 (every 400 ms);
 - `chunk1`: 1 action per inference (every 20 ms, as the paper runs it);
 - `ensemble`: 1 action per inference, averaged over every chunk that predicted it with ACT's temporal ensembling
   (weights exp(-coeff * i), i = 0 for the oldest prediction; coeff 0.01 as in ACT);
@@ -32,6 +32,7 @@ from wrench_act.stats import mcnemar_exact_test  # noqa: E402
 ENSEMBLE_COEFF = 0.01
 MODES: dict[str, list[str]] = {
     "chunk10": ["--policy.n_action_steps=10"],
+    "chunk20": ["--policy.n_action_steps=20"],
     "chunk1": ["--policy.n_action_steps=1"],
     "ensemble": ["--policy.n_action_steps=1", f"--policy.temporal_ensemble_coeff={ENSEMBLE_COEFF}"],
     # The paper's 50 Hz re-inference with this CPU's latency (60 ms, 3 steps late), as the async rollout runs it.
