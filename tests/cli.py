@@ -45,6 +45,28 @@ def generate_dataset(
     return json.loads((root / "meta" / "info.json").read_text())["features"]
 
 
+def interrupt_after(name: str, args: Sequence[str], log: Path, marker: str, delay_s: float = 1.0) -> int:
+    """Run `BIN/name args...` with its output in `log`; send it SIGINT (Ctrl-C) `delay_s` after `marker` first
+    appears there; its exit status."""
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [str(BIN / name), *args], stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=default_sigint
+        )
+        try:
+            deadline = time.monotonic() + 240
+            while marker not in log.read_text():
+                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()[-3000:]
+                time.sleep(0.1)
+            time.sleep(delay_s)
+            proc.send_signal(signal.SIGINT)
+            return proc.wait(timeout=120)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
 def default_sigint() -> None:
     """In a child before exec: SIGINT back to its default, so that Python raises KeyboardInterrupt on Ctrl-C. A
     shell running a command in the background (as CI may run this suite) starts it with SIGINT ignored, and an

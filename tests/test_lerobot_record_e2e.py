@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, default_sigint, run_cli, serve
+from tests.cli import BIN, interrupt_after, run_cli, serve
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
 pytestmark = pytest.mark.slow
@@ -162,30 +162,11 @@ def test_link_lost_mid_episode_stops_with_clear_error_and_keeps_saved_episodes(t
 def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(tmp_path: Path) -> None:
     """SIGINT (Ctrl-C) during episode 2: LeRobot's own shutdown disconnects the robot (force mode stopped) and
     finalizes the dataset; episode 1 stays readable by stock LeRobotDataset."""
-    import os
-    import signal
-
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root, log = tmp_path / "dataset", tmp_path / "record.log"
-    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
-    with log.open("w") as out:
-        proc = subprocess.Popen(
-            [str(BIN / "lerobot-record"), *_record_args(root, "local/peg_ctrl_c", "--dataset.num_episodes=3")],
-            stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=default_sigint,
-        )
-        try:
-            deadline = time.monotonic() + 180
-            while "Recording episode 1" not in log.read_text():
-                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()[-3000:]
-                time.sleep(0.1)
-            time.sleep(1.0)  # into episode 2
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=120)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
+    args = _record_args(root, "local/peg_ctrl_c", "--dataset.num_episodes=3")
+    interrupt_after("lerobot-record", args, log, "Recording episode 1")  # 1 s into episode 2
     text = log.read_text()
 
     assert "force mode stopped" in text, text[-3000:]

@@ -2,16 +2,13 @@
 against `wrench-act-fake-ur`, and the rollout loop's safety when the policy stalls."""
 
 import json
-import os
-import signal
-import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.cli import BIN, default_sigint, run_cli
+from tests.cli import interrupt_after, run_cli
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
@@ -110,26 +107,9 @@ def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(checkp
 
     root, log = tmp_path / "rollout", tmp_path / "rollout.log"
     args = rollout_args(checkpoint, root, tmp_path / "timing.json", 3, 3.0)
-    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
-    with log.open("w") as out:
-        proc = subprocess.Popen(
-            [str(BIN / "wrench-act-rollout"), *args, "--inference.mode=async"],
-            stdout=out, stderr=subprocess.STDOUT, env=env, preexec_fn=default_sigint,
-        )
-        try:
-            deadline = time.monotonic() + 240
-            while "episode 0: " not in log.read_text():
-                assert proc.poll() is None and time.monotonic() < deadline, log.read_text()[-3000:]
-                time.sleep(0.1)
-            time.sleep(1.0)  # into episode 2
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=120)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
+    status = interrupt_after("wrench-act-rollout", [*args, "--inference.mode=async"], log, "episode 0: ")
     text = log.read_text()
-    assert proc.returncode == 130, text[-3000:]
+    assert status == 130, text[-3000:]
     assert "Traceback" not in text, text[-3000:]
     assert "force mode stopped" in text, text[-3000:]
     assert text.strip().splitlines()[-1] == "wrench-act-rollout: interrupted; the episode in progress was dropped"

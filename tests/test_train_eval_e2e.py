@@ -63,14 +63,13 @@ def checkpoint(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return _train_tiny(tmp_path_factory.mktemp("pipeline"), "bilateral")
 
 
-def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces(
-    checkpoint: Path, tmp_path: Path
-) -> None:
-    log = tmp_path / "episodes.jsonl"
-    proc = run_cli(
+def _eval_one_episode(checkpoint: Path, tmp_path: Path, log: Path, *extra: str):
+    """Stock lerobot-eval of `checkpoint`: one 25-step peg episode on the twin, its episode line in `log`."""
+    return run_cli(
         "lerobot-eval",
         f"--policy.path={checkpoint}",
         "--policy.device=cpu",
+        *extra,
         "--env.type=wrench_act_sim",
         "--env.task=peg_insertion",
         f"--env.camera_height={H}",
@@ -81,6 +80,13 @@ def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces
         "--eval.batch_size=1",
         f"--output_dir={tmp_path / 'eval'}",
     )
+
+
+def test_lerobot_eval_runs_the_checkpoint_on_the_twin_and_records_contact_forces(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    log = tmp_path / "episodes.jsonl"
+    proc = _eval_one_episode(checkpoint, tmp_path, log)
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert "Traceback" not in proc.stdout
     info = json.loads((tmp_path / "eval" / "eval_info.json").read_text())
@@ -97,22 +103,7 @@ def test_lerobot_eval_takes_the_inference_rate_and_latency_knobs_for_a_trained_c
     checkpoint: Path, tmp_path: Path
 ) -> None:
     log = tmp_path / "episodes.jsonl"
-    proc = run_cli(
-        "lerobot-eval",
-        f"--policy.path={checkpoint}",
-        "--policy.device=cpu",
-        "--policy.inference_hz=15",
-        "--policy.inference_latency_s=0.06",
-        "--env.type=wrench_act_sim",
-        "--env.task=peg_insertion",
-        f"--env.camera_height={H}",
-        f"--env.camera_width={W}",
-        "--env.episode_length=25",
-        f"--env.episode_log={log}",
-        "--eval.n_episodes=1",
-        "--eval.batch_size=1",
-        f"--output_dir={tmp_path / 'eval'}",
-    )
+    proc = _eval_one_episode(checkpoint, tmp_path, log, "--policy.inference_hz=15", "--policy.inference_latency_s=0.06")
     assert proc.returncode == 0, proc.stdout[-3000:]
     (episode,) = [json.loads(line) for line in log.read_text().splitlines()]
     assert episode["steps"] == 25
