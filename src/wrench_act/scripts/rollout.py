@@ -205,6 +205,8 @@ def main() -> None:
     try:
         rollout()
     except KeyboardInterrupt:
+        if os.environ.get(DEBUG_ENV) == "1":
+            raise
         # The rollout's own clean-up has run: force mode stopped, the saved episodes finalized (logged above).
         sys.stderr.write("wrench-act-rollout: interrupted; the episode in progress was dropped\n")
         raise SystemExit(INTERRUPTED) from None

@@ -25,6 +25,10 @@ import numpy as np
 
 logger = logging.getLogger(__name__)
 
+# How long an observation waits for the camera thread's render, and start-up for its renderer (s).
+RENDER_TIMEOUT_S = 10.0
+START_TIMEOUT_S = 60.0
+
 Stamp = tuple[int, float]  # (episode index, simulated time s) of the state an observation reads
 
 
@@ -43,7 +47,7 @@ class BackgroundRenderer:
         self._ready = threading.Event()
         self._thread = threading.Thread(target=self._work, name="twin cameras", daemon=True)
         self._thread.start()
-        self._ready.wait(timeout=60.0)
+        self._ready.wait(timeout=START_TIMEOUT_S)
         if self._error is not None or not self._ready.is_set():
             self.close()
             raise RuntimeError("the twin's camera thread could not create its renderer") from self._error
@@ -60,9 +64,11 @@ class BackgroundRenderer:
         with self._cv:
             previous = self._wait_rendered()
             if previous is None or previous[0][0] != stamp[0] or previous[0][1] > stamp[1]:
-                self._submit(data, stamp)  # a new episode: nothing earlier to show
+                # A new episode, nothing earlier to show: render this state now; it also serves the next one.
+                self._submit(data, stamp)
                 previous = self._wait_rendered()
-            self._submit(data, stamp)
+            else:
+                self._submit(data, stamp)
         self._delivered = (stamp, previous[1])
         return previous[1]
 
@@ -73,8 +79,8 @@ class BackgroundRenderer:
 
     def _wait_rendered(self) -> tuple[Stamp, dict[str, np.ndarray]] | None:
         while self._pending is not None and self._rendered is None and self._error is None:
-            if not self._cv.wait(timeout=10.0):
-                raise RuntimeError("the twin's camera thread rendered nothing for 10 s")
+            if not self._cv.wait(timeout=RENDER_TIMEOUT_S):
+                raise RuntimeError(f"the twin's camera thread rendered nothing for {RENDER_TIMEOUT_S:.0f} s")
         if self._error is not None:
             raise RuntimeError("the twin's camera thread failed") from self._error
         return self._rendered

@@ -163,13 +163,23 @@ class WrenchACTConfig(ACTConfig):
                 "temporal ensembling infers every step without delay: leave `inference_hz` and "
                 "`inference_latency_s` unset with `temporal_ensemble_coeff`."
             )
-        hz = self.inference_hz if self.inference_hz is not None else self.control_fps
+        hz = self.query_hz
         needed = max_chunk_index(hz, self.control_fps, self.inference_latency_s) + 1
         if needed > self.chunk_size:
             raise ValueError(
                 f"`inference_hz`={hz} with `inference_latency_s`={self.inference_latency_s} executes up to {needed} "
                 f"actions of a chunk, more than `chunk_size` ({self.chunk_size})."
             )
+
+    @property
+    def query_hz(self) -> float:
+        """Policy queries per second under the simulated-time schedule: `inference_hz`, or every control step."""
+        return self.inference_hz if self.inference_hz is not None else float(self.control_fps)
+
+    @property
+    def uses_step_schedule(self) -> bool:
+        """Whether `select_action` runs the simulated-time schedule instead of ACT's action queue."""
+        return self.inference_hz is not None or self.inference_latency_s > 0.0
 
     def _validate_normalization_mapping(self) -> None:
         valid_keys = {ft.name for ft in FeatureType}

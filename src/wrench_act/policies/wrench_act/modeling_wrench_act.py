@@ -90,8 +90,8 @@ class WrenchACTPolicy(ACTPolicy):
             )
 
         self._step_schedule = (
-            StepSchedule(config.inference_hz or config.control_fps, config.control_fps, config.inference_latency_s)
-            if config.inference_hz is not None or config.inference_latency_s > 0.0
+            StepSchedule(config.query_hz, config.control_fps, config.inference_latency_s)
+            if config.uses_step_schedule
             else None
         )
 
