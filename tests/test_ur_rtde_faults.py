@@ -195,3 +195,29 @@ def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_for
     # the driver process exits, and the host stops the program from the dashboard.
     assert "dashboard stop" in dashboard(HOST, "fake last_event")
     follower.disconnect()
+
+
+def test_configured_tcp_offset_is_set_on_connect_when_the_controller_differs(fake, make_follower) -> None:
+    """A follower configured with a 16.5 cm tool leaves the controller with that TCP: its pose and F/T readings
+    are then at the tool tip the policy was trained on, not at the flange."""
+    import rtde_control
+
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    offset = (0.0, 0.0, 0.165, 0.0, 0.0, 0.0)
+    settings = UrRtdeSettings(
+        max_cycle_gap_s=DRIVER.max_cycle_gap_s,
+        max_stream_age_s=DRIVER.max_stream_age_s,
+        controller_watchdog_hz=DRIVER.controller_watchdog_hz,
+        tcp_offset=offset,
+    )
+    robot = make_follower(
+        backend="ur_rtde", robot_ip=HOST, ur_rtde=settings, camera_configs=fake_ur_cameras(HOST, 32, 32)
+    )
+    robot.disconnect()
+
+    control = rtde_control.RTDEControlInterface(HOST)
+    try:
+        np.testing.assert_allclose(control.getTCPOffset(), offset, atol=1e-9)
+    finally:
+        control.stopScript()
+        control.disconnect()

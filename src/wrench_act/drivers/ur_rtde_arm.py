@@ -71,6 +71,9 @@ class UrRtdeSettings:
     # Payload set on connect (kg, m in the flange frame); None keeps the controller's and logs it.
     payload_mass_kg: float | None = None
     payload_cog_m: tuple[float, float, float] | None = None
+    # TCP in the flange frame (m, rotation vector rad), checked on connect and set if it differs by more than
+    # 1 mm / 0.01 rad; None keeps the controller's. The observation's pose and F/T are at this TCP.
+    tcp_offset: tuple[float, float, float, float, float, float] | None = None
     # Registers 24..47 instead of 0..23 (when a fieldbus or another RTDE client uses the lower ones).
     upper_range_registers: bool = False
     # Pace the loop with ur_rtde's waitPeriod (sleep, then busy-wait the last part: precise, but it keeps a core
@@ -203,6 +206,7 @@ class UrRtdeFollowerArm:
                 raise SafetyFaultError(f"UR5e {self.robot_ip}: setPayload({s.payload_mass_kg} kg) was refused")
         else:
             logger.info("UR5e %s: keeping the controller's payload %.3f kg", self.robot_ip, r.getPayload())
+        self._check_tcp_offset()
         fm = self.force_mode_settings
         if not (c.forceModeSetDamping(fm.damping) and c.forceModeSetGainScaling(fm.gain_scaling)):
             raise SafetyFaultError(f"UR5e {self.robot_ip}: force-mode damping / gain scaling refused")
@@ -216,6 +220,24 @@ class UrRtdeFollowerArm:
         if not c.zeroFtSensor():
             raise SafetyFaultError(f"UR5e {self.robot_ip}: zeroFtSensor was refused")
         time.sleep(0.02)  # the script manual's pause after zero_ftsensor
+
+    def _check_tcp_offset(self) -> None:
+        """Make the controller's TCP the configured one (flange frame, m and rotation vector rad): the pose and F/T
+        the robot reports are at the TCP, so a policy trained at one tool tip must run at the same one."""
+        c, wanted = self._control, self.settings.tcp_offset
+        if wanted is None:
+            logger.info("UR5e %s: keeping the controller's TCP (tcp_offset is not configured)", self.robot_ip)
+            return
+        actual = np.asarray(c.getTCPOffset(), dtype=float)
+        target = np.asarray(wanted, dtype=float)
+        if np.abs(actual[:3] - target[:3]).max() <= 1e-3 and np.abs(actual[3:] - target[3:]).max() <= 1e-2:
+            return
+        logger.warning("UR5e %s: TCP %s differs from the config; setting %s", self.robot_ip, actual.tolist(), wanted)
+        if not c.setTcp(target.tolist()):
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: setTcp({list(wanted)}) was refused")
+        now = np.asarray(c.getTCPOffset(), dtype=float)
+        if np.abs(now - target).max() > 1e-6:
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: the TCP reads {now.tolist()} after setTcp({list(wanted)})")
 
     # ------------------------------------------------------------------------------------------ driver loop
     def _read(self, now_s: float) -> ArmState:
