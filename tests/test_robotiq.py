@@ -298,6 +298,6 @@ def test_config_rejects_out_of_range_values(fields):
 
 
 def test_fake_binds_only_loopback_addresses():
-    for host in ("0.0.0.0", "192.168.1.10", "localhost", "127.0.1.1"):
-        with pytest.raises(ValueError, match="127.0.0.x"):
+    for host in ("0.0.0.0", "192.168.1.10", "localhost", "128.0.0.1"):
+        with pytest.raises(ValueError, match="loopback"):
             FakeRobotiq(host, 0)

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
-from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.control.command_loop import make_command_loop
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.drivers.driver_process import DriverProcess, DriverProcessSettings
@@ -114,21 +114,13 @@ def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict
     return arm, {name: TwinCamera(arm, name) for name in CAMERA_NAMES}
 
 
-def _command_loop(spec: FollowerBackendSpec) -> WrenchCommandLoop | PoseCommandLoop:
-    if spec.action_space == "wrench":
-        return WrenchCommandLoop(spec.safety, spec.wrench_law)
-    if spec.action_space == "pose":
-        return PoseCommandLoop(spec.safety, spec.impedance or ImpedanceGains())
-    raise ValueError(f"unknown action_space {spec.action_space!r}; available: ['wrench', 'pose']")
-
-
 def _make_ur_rtde_follower(spec: FollowerBackendSpec) -> ForceModeArm:
     from wrench_act.drivers.ur_rtde_arm import build_follower_arm
 
     settings = spec.ur_rtde or UrRtdeSettings()
     kwargs = {
         "robot_ip": spec.robot_ip,
-        "loop": _command_loop(spec),
+        "loop": make_command_loop(spec.action_space, spec.safety, spec.wrench_law, spec.impedance),
         "force_mode": spec.force_mode,
         "settings": settings,
         "action_space": spec.action_space,

@@ -12,6 +12,7 @@ import numpy as np
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains, damped_wrench
 from wrench_act.errors import InvalidWrenchError
+from wrench_act.features import ACTION_SPACES
 from wrench_act.safety import SafetyLimits, SafetyReport, WrenchSafetyLayer, check_wrench
 from wrench_act.spatial import rotation_error, rotvec_to_matrix
 
@@ -117,3 +118,18 @@ class PoseCommandLoop:
         report.watchdog_tripped = stale and self._pos_des is not None
         self.last_report, self.last_command = report, safe
         return safe
+
+
+CommandLoop = WrenchCommandLoop | PoseCommandLoop
+
+
+def make_command_loop(
+    action_space: str, limits: SafetyLimits, gains: WrenchLawGains, impedance: ImpedanceGains | None = None
+) -> CommandLoop:
+    """The loop for an action space, the same on every backend: `wrench` (damped wrench targets) or `pose`
+    (the impedance law, `impedance` or its defaults)."""
+    if action_space == "wrench":
+        return WrenchCommandLoop(limits, gains)
+    if action_space == "pose":
+        return PoseCommandLoop(limits, impedance or ImpedanceGains())
+    raise ValueError(f"unknown action_space {action_space!r}; available: {list(ACTION_SPACES)}")

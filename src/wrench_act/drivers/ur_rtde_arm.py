@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wrench_act.arm.interface import ArmState, ForceModeSettings
-from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.control.command_loop import CommandLoop
 from wrench_act.drivers.driver_process import DriverProcessSettings
 from wrench_act.errors import (
     ArmConnectionLostError,
@@ -115,7 +115,7 @@ class UrRtdeFollowerArm:
     def __init__(
         self,
         robot_ip: str,
-        loop: WrenchCommandLoop | PoseCommandLoop,
+        loop: CommandLoop,
         force_mode: ForceModeSettings,
         settings: UrRtdeSettings,
         action_space: str = "wrench",
@@ -518,7 +518,7 @@ class UrRtdeFollowerArm:
 
 def build_follower_arm(
     robot_ip: str,
-    loop: WrenchCommandLoop | PoseCommandLoop,
+    loop: CommandLoop,
     force_mode: ForceModeSettings,
     settings: UrRtdeSettings,
     action_space: str,

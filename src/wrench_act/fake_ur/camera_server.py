@@ -19,14 +19,11 @@ render thread owns the OpenGL context (contexts are per thread) and serves every
 from __future__ import annotations
 
 import atexit
-import contextlib
-import ipaddress
 import logging
 import queue
 import socket
 import struct
 import threading
-import time
 import weakref
 from concurrent.futures import Future
 from typing import TYPE_CHECKING, Self
@@ -34,6 +31,7 @@ from typing import TYPE_CHECKING, Self
 import mujoco
 import numpy as np
 
+from wrench_act.fake_ur.tcp_service import CLOSE_JOIN_S, TcpService
 from wrench_act.sim.twin import CAMERAS
 
 if TYPE_CHECKING:
@@ -45,54 +43,36 @@ CAMERA_PORT = 30010
 HEADER = struct.Struct(">4sIII")  # magic, height (px), width (px), channels
 IMAGE_MAGIC, ERROR_MAGIC = b"WAIM", b"WERR"
 MAX_REQUEST_BYTES = 256
-_JOIN_S = 2.0  # close() waits at most this long for all server threads together
 _RENDERER_START_S = 10.0  # start() waits at most this long for the render thread's OpenGL context
 _RENDER_WAIT_S = 5.0  # a client thread waits at most this long for its image
 
 
-class FakeCameraServer:
+class FakeCameraServer(TcpService):
     """Serves `controller.twin`'s cameras (RGB, `image_height` x `image_width` of its TwinConfig) over TCP.
 
     host must be a loopback address (127.x.x.x); port=0 binds a free port, read it from `.port` after start().
     """
 
+    name = "camera"
+    client_timeout_s = _RENDER_WAIT_S  # bounds a send to a client that stopped reading (s)
+
     def __init__(self, controller: FakeURController, host: str, port: int = CAMERA_PORT) -> None:
-        try:
-            loopback = ipaddress.IPv4Address(host).is_loopback
-        except ValueError:
-            loopback = False
-        if not loopback:
-            raise ValueError(f"FakeCameraServer binds only 127.x.x.x loopback addresses, got {host!r}")
-        if not 0 <= port <= 65535:
-            raise ValueError(f"FakeCameraServer port must lie in 0..65535 (0 = any free port), got {port}")
+        super().__init__(host, port)
         self.controller = controller
-        self.host = host
-        self._port = port
         self.height = int(controller.twin.config.image_height)
         self.width = int(controller.twin.config.image_width)
         self.cameras: tuple[str, ...] = CAMERAS
         self._lock = threading.Lock()
-        self._listener: socket.socket | None = None
-        self._conns: set[socket.socket] = set()
-        self._accept_thread: threading.Thread | None = None
         self._render_thread: threading.Thread | None = None
-        self._threads: list[threading.Thread] = []  # one per client
         self._requests: queue.SimpleQueue[tuple[str, Future[np.ndarray]] | None] = queue.SimpleQueue()
-        self._stop = threading.Event()
         self.frames_served = 0
-
-    @property
-    def port(self) -> int:
-        """The bound TCP port (the chosen one when constructed with port=0 and started)."""
-        return self._port
 
     # --- lifecycle ------------------------------------------------------------------------------------------------
 
     def start(self) -> Self:
-        """Create the render thread's OpenGL context, bind host:port and serve in background threads."""
-        if self._listener is not None:
+        """Create the render thread's OpenGL context, then bind host:port and serve in background threads."""
+        if self._render_thread is not None:
             return self
-        self._stop.clear()
         ready: Future[None] = Future()
         self._requests = queue.SimpleQueue()
         self._render_thread = threading.Thread(
@@ -104,54 +84,23 @@ class FakeCameraServer:
         except Exception as exc:
             self.close()
             raise RuntimeError(f"FakeCameraServer cannot create its renderer: {exc}") from exc
-        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
-            listener.bind((self.host, self._port))
-        except OSError as exc:
-            listener.close()
+            super().start()
+        except OSError:
             self.close()
-            raise OSError(f"FakeCameraServer cannot bind {self.host}:{self._port}: {exc}") from exc
-        listener.listen(8)
-        listener.settimeout(0.05)  # accept() wakes up to see close()
-        self._port = listener.getsockname()[1]
-        self._listener = listener
-        self._accept_thread = threading.Thread(target=self._accept_loop, name="fake-ur-camera-accept", daemon=True)
-        self._accept_thread.start()
+            raise
         # Free the OpenGL context before EGL is terminated at exit (atexit runs hooks last-registered first).
         ref = weakref.ref(self)
         atexit.register(lambda: ref() is not None and ref().close())
         return self
 
-    def close(self) -> None:
-        """Stop serving, drop every client, end the render thread (bounded joins). Idempotent."""
-        self._stop.set()
-        if self._listener is not None:
-            self._listener.close()
-            self._listener = None
-        deadline = time.monotonic() + _JOIN_S
-        if self._accept_thread is not None:
-            self._accept_thread.join(timeout=_JOIN_S)  # no new clients after this
-        with self._lock:
-            conns = list(self._conns)
-        for conn in conns:
-            with contextlib.suppress(OSError):
-                conn.shutdown(socket.SHUT_RDWR)
+    def closing(self) -> None:
+        """End the render thread once the clients are shut down; their pending requests fail."""
         if self._render_thread is not None:
             self._requests.put(None)
-            self._render_thread.join(timeout=max(0.0, deadline - time.monotonic()))
+            self._render_thread.join(timeout=CLOSE_JOIN_S)
             if not self._render_thread.is_alive():
                 self._render_thread = None
-        for thread in self._threads:
-            if thread is not threading.current_thread():
-                thread.join(timeout=max(0.0, deadline - time.monotonic()))
-        self._threads = [t for t in self._threads if t.is_alive()]
-
-    def __enter__(self) -> Self:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     # --- rendering ------------------------------------------------------------------------------------------------
 
@@ -168,7 +117,7 @@ class FakeCameraServer:
         try:
             while True:
                 request = self._requests.get()
-                if request is None or self._stop.is_set():
+                if request is None or self.stopping:
                     if request is not None:
                         request[1].set_exception(ConnectionError("the camera server is closing"))
                     break
@@ -217,54 +166,25 @@ class FakeCameraServer:
 
     # --- serving --------------------------------------------------------------------------------------------------
 
-    def _accept_loop(self) -> None:
-        listener = self._listener
-        assert listener is not None
-        count = 0
-        while not self._stop.is_set():
+    def serve_client(self, sock: socket.socket) -> None:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        peer = sock.getpeername()
+        buffer = b""
+        while not self.stopping:
             try:
-                conn, peer = listener.accept()
+                chunk = sock.recv(MAX_REQUEST_BYTES)
             except TimeoutError:
                 continue
-            except OSError:  # listener closed
+            if not chunk:
                 return
-            count += 1
-            conn.settimeout(_RENDER_WAIT_S)  # bounds a send to a client that stopped reading
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            with self._lock:
-                self._conns.add(conn)
-            thread = threading.Thread(
-                target=self._serve, args=(conn, peer), name=f"fake-ur-camera-client-{count}", daemon=True
-            )
-            self._threads = [t for t in self._threads if t.is_alive()] + [thread]
-            thread.start()
-
-    def _serve(self, conn: socket.socket, peer: tuple[str, int]) -> None:
-        buffer = b""
-        try:
-            while not self._stop.is_set():
-                try:
-                    chunk = conn.recv(MAX_REQUEST_BYTES)
-                except TimeoutError:
-                    continue
-                if not chunk:
-                    return
-                buffer += chunk
-                while b"\n" in buffer and not self._stop.is_set():
-                    raw, _, buffer = buffer.partition(b"\n")
-                    conn.sendall(self._reply(raw.decode("utf-8", errors="replace").strip()))
-                if len(buffer) > MAX_REQUEST_BYTES:
-                    logger.warning(
-                        "FakeCameraServer: request from %s:%d longer than %d bytes", *peer, MAX_REQUEST_BYTES
-                    )
-                    buffer = b""
-                    conn.sendall(_error(f"request longer than {MAX_REQUEST_BYTES} bytes; send 'GET <camera>\\n'"))
-        except OSError:  # client gone or server closing
-            return
-        finally:
-            with self._lock:
-                self._conns.discard(conn)
-            conn.close()
+            buffer += chunk
+            while b"\n" in buffer and not self.stopping:
+                raw, _, buffer = buffer.partition(b"\n")
+                sock.sendall(self._reply(raw.decode("utf-8", errors="replace").strip()))
+            if len(buffer) > MAX_REQUEST_BYTES:
+                logger.warning("FakeCameraServer: request from %s:%d longer than %d bytes", *peer, MAX_REQUEST_BYTES)
+                buffer = b""
+                sock.sendall(_error(f"request longer than {MAX_REQUEST_BYTES} bytes; send 'GET <camera>\\n'"))
 
     def _reply(self, line: str) -> bytes:
         """One request line -> the bytes of its answer (image or error)."""

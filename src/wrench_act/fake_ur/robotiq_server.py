@@ -7,15 +7,14 @@ Several clients share one gripper. Robotiq POS runs 0 (open) .. 255 (closed); th
 
 from __future__ import annotations
 
-import contextlib
-import ipaddress
 import logging
 import math
 import socket
 import threading
 import time
 from collections.abc import Callable
-from typing import Self
+
+from wrench_act.fake_ur.tcp_service import TcpService
 
 logger = logging.getLogger(__name__)
 
@@ -27,18 +26,20 @@ _BEFORE_ACTIVATION = {"ACT", "ATR", "ADR"}  # the only writes accepted until STA
 _AT_DESTINATION_COUNTS = 3  # the finger within this many counts of the request is at destination (OBJ 3)
 _MAX_LINE_BYTES = 1024
 _REFUSED = "?"
-_LOOPBACK = ipaddress.IPv4Network("127.0.0.0/24")
-_JOIN_S = 2.0  # close() waits at most this long for all server threads together
 
 
-class FakeRobotiq:
+class FakeRobotiq(TcpService):
     """A threaded TCP server that behaves like the Robotiq URCap on port 63352, for tests and the twin.
 
     on_position(pos_0_1) is called whenever a SET leaves GTO=1 with POS or GTO in it (the twin's gripper command).
     GET POS reads position_source() (0..1, mapped to 0..255) when given, else the commanded POS. STA goes 0 (reset)
     -> 1 (activating) -> 3 (active) `activation_delay_s` after ACT=1. `reply_delay_s` (s, may be changed while
-    serving) delays every reply, to imitate a slow link. port=0 binds a free port; read it from `.port`.
+    serving) delays every reply, to imitate a slow link. port=0 binds a free port; read it from `.port`. Binds
+    loopback addresses only.
     """
+
+    name = "robotiq"
+    client_timeout_s = 0.05  # recv wakes up this often to see close() (s)
 
     def __init__(
         self,
@@ -49,20 +50,11 @@ class FakeRobotiq:
         activation_delay_s: float = 0.05,
         reply_delay_s: float = 0.0,
     ) -> None:
-        try:
-            loopback = ipaddress.IPv4Address(host) in _LOOPBACK
-        except ValueError:
-            loopback = False
-        if not loopback:
-            raise ValueError(f"FakeRobotiq binds only 127.0.0.x loopback addresses, got {host!r}")
-        if not 0 <= port <= 65535:
-            raise ValueError(f"FakeRobotiq port must lie in 0..65535 (0 = any free port), got {port}")
+        super().__init__(host, port)
         if not (math.isfinite(activation_delay_s) and activation_delay_s >= 0.0):
             raise ValueError(f"activation_delay_s must be a non-negative number of seconds, got {activation_delay_s}")
         if not (math.isfinite(reply_delay_s) and reply_delay_s >= 0.0):
             raise ValueError(f"reply_delay_s must be a non-negative number of seconds, got {reply_delay_s}")
-        self.host = host
-        self._port = port
         self.on_position = on_position
         self.position_source = position_source
         self.activation_delay_s = activation_delay_s
@@ -72,116 +64,35 @@ class FakeRobotiq:
         self._vars["FLT"] = 0
         self._act_since: float | None = None  # monotonic time of the last ACT 0 -> 1
         self._lines: list[str] = []
-        self._listener: socket.socket | None = None
-        self._conns: set[socket.socket] = set()
-        self._accept_thread: threading.Thread | None = None
-        self._threads: list[threading.Thread] = []  # one per client
-        self._stop = threading.Event()
-
-    @property
-    def port(self) -> int:
-        """The bound TCP port (the chosen one when constructed with port=0 and started)."""
-        return self._port
 
     def received_lines(self) -> list[str]:
         """Every request line received so far, from all clients, in order (stripped)."""
         with self._lock:
             return list(self._lines)
 
-    def start(self) -> Self:
-        """Bind and listen on host:port, and serve in background threads."""
-        if self._listener is not None:
-            return self
-        listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            listener.bind((self.host, self._port))
-        except OSError as exc:
-            listener.close()
-            raise OSError(f"FakeRobotiq cannot bind {self.host}:{self._port}: {exc}") from exc
-        listener.listen(8)
-        listener.settimeout(0.05)  # accept() wakes up to see close()
-        self._port = listener.getsockname()[1]
-        self._listener = listener
-        self._stop.clear()
-        self._accept_thread = threading.Thread(target=self._accept_loop, name="fake-robotiq-accept", daemon=True)
-        self._accept_thread.start()
-        return self
-
-    def close(self) -> None:
-        """Stop serving, drop every client, join the threads (bounded). Idempotent."""
-        self._stop.set()
-        if self._listener is not None:
-            self._listener.close()
-            self._listener = None
-        deadline = time.monotonic() + _JOIN_S
-        if self._accept_thread is not None:
-            self._accept_thread.join(timeout=_JOIN_S)  # no new clients after this
-        with self._lock:
-            conns = list(self._conns)
-        for conn in conns:
-            with contextlib.suppress(OSError):
-                conn.shutdown(socket.SHUT_RDWR)
-        for thread in self._threads:
-            if thread is not threading.current_thread():
-                thread.join(timeout=max(0.0, deadline - time.monotonic()))
-        self._threads = [t for t in self._threads if t.is_alive()]
-
-    def __enter__(self) -> Self:
-        return self.start()
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     # --- serving --------------------------------------------------------------------------------------------------
 
-    def _accept_loop(self) -> None:
-        listener = self._listener
-        assert listener is not None
-        count = 0
-        while not self._stop.is_set():
+    def serve_client(self, sock: socket.socket) -> None:
+        peer = sock.getpeername()
+        buffer = b""
+        while not self.stopping:
             try:
-                conn, peer = listener.accept()
+                chunk = sock.recv(_MAX_LINE_BYTES)
             except TimeoutError:
                 continue
-            except OSError:  # listener closed
+            if not chunk:
                 return
-            count += 1
-            conn.settimeout(0.05)
-            with self._lock:
-                self._conns.add(conn)
-            thread = threading.Thread(target=self._serve, args=(conn, peer), name=f"fake-robotiq-client-{count}")
-            thread.daemon = True
-            self._threads = [t for t in self._threads if t.is_alive()] + [thread]
-            thread.start()
-
-    def _serve(self, conn: socket.socket, peer: tuple[str, int]) -> None:
-        buffer = b""
-        try:
-            while not self._stop.is_set():
-                try:
-                    chunk = conn.recv(_MAX_LINE_BYTES)
-                except TimeoutError:
-                    continue
-                if not chunk:
+            buffer += chunk
+            while b"\n" in buffer:
+                raw, _, buffer = buffer.partition(b"\n")
+                reply = self._handle(raw.decode("ascii", errors="replace").strip())
+                if self.reply_delay_s > 0.0 and self._stopping.wait(self.reply_delay_s):
                     return
-                buffer += chunk
-                while b"\n" in buffer:
-                    raw, _, buffer = buffer.partition(b"\n")
-                    reply = self._handle(raw.decode("ascii", errors="replace").strip())
-                    if self.reply_delay_s > 0.0 and self._stop.wait(self.reply_delay_s):
-                        return
-                    conn.sendall(reply.encode("ascii") + b"\n")
-                if len(buffer) > _MAX_LINE_BYTES:
-                    logger.warning("FakeRobotiq: line from %s:%d longer than %d bytes; dropped", *peer, _MAX_LINE_BYTES)
-                    buffer = b""
-                    conn.sendall(_REFUSED.encode("ascii") + b"\n")
-        except OSError:  # client gone or server closing
-            return
-        finally:
-            with self._lock:
-                self._conns.discard(conn)
-            conn.close()
+                sock.sendall(reply.encode("ascii") + b"\n")
+            if len(buffer) > _MAX_LINE_BYTES:
+                logger.warning("FakeRobotiq: line from %s:%d longer than %d bytes; dropped", *peer, _MAX_LINE_BYTES)
+                buffer = b""
+                sock.sendall(_REFUSED.encode("ascii") + b"\n")
 
     # --- protocol -------------------------------------------------------------------------------------------------
 

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from wrench_act.arm.interface import ArmState
-from wrench_act.control.command_loop import PoseCommandLoop, WrenchCommandLoop
+from wrench_act.control.command_loop import CommandLoop, make_command_loop
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, InvalidWrenchError
@@ -41,12 +41,7 @@ class TwinFollowerArm:
         self.config = config
         self.twin_id = twin_id
         self.action_space = action_space
-        if action_space == "wrench":
-            self.loop: WrenchCommandLoop | PoseCommandLoop = WrenchCommandLoop(limits, gains)
-        elif action_space == "pose":
-            self.loop = PoseCommandLoop(limits, impedance or ImpedanceGains())
-        else:
-            raise ValueError(f"unknown action_space {action_space!r}; available: ['wrench', 'pose']")
+        self.loop: CommandLoop = make_command_loop(action_space, limits, gains, impedance)
         self.twin: Ur5eTwin | None = None
         self._last_command_wall_s: float | None = None
         self._rotvec_ref: np.ndarray | None = None
