@@ -2,14 +2,15 @@
 
 from typing import get_args
 
-from wrench_act.backends import BACKENDS
-from wrench_act.choices import ActionSpace, Backend, TaskName, TwinClock
+from wrench_act.backends import BACKENDS, VR_BACKENDS
+from wrench_act.choices import ActionSpace, Backend, TaskName, TwinClock, VRBackend
 from wrench_act.features import ACTION_SPACES
 from wrench_act.sim.tasks import TASKS
 
 
 def test_literal_choices_equal_the_sets_the_code_dispatches_on() -> None:
     assert set(get_args(Backend)) == set(BACKENDS)
+    assert set(get_args(VRBackend)) == set(VR_BACKENDS)
     assert set(get_args(ActionSpace)) == set(ACTION_SPACES)
     assert set(get_args(TaskName)) == set(TASKS)
     assert set(get_args(TwinClock)) == {"lockstep", "wall"}

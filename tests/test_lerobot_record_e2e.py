@@ -8,9 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from tests.cli import BIN, interrupt_after, run_cli, serve
+from tests.webxr_page import PageStreamer
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
 
 pytestmark = pytest.mark.slow
 
@@ -186,6 +189,57 @@ def test_vr_teleop_records_a_pose_action_dataset(tmp_path: Path) -> None:
     features = json.loads((root / "meta" / "info.json").read_text())["features"]
     assert features["action"]["names"] == ["ee.x", "ee.y", "ee.z", "ee.wx", "ee.wy", "ee.wz", "gripper.pos"]
     assert features["observation.state"]["names"] == list(STATE_NAMES)
+
+
+def test_webxr_page_records_the_same_pose_schema_and_its_motion(tmp_path: Path) -> None:
+    """A loopback client speaking the WebXR page's messages drives `--teleop.backend=webxr` inside stock
+    lerobot-record on the twin follower: the dataset has the twin VR dataset's features, and 3 cm of forward
+    hand motion (the robot's +y for the saved calibration) shows in the recorded actions and the arm's path."""
+    twin_root, root, host, port = tmp_path / "vr_twin", tmp_path / "vr_webxr", "127.0.0.92", _free_port()
+    scripted = run_cli(
+        "lerobot-record",
+        *_record_args(twin_root, "local/peg_vr_twin", "--dataset.num_episodes=1", "--robot.action_space=pose"),
+        "--teleop.type=ur5e_vr_pose",
+    )
+    assert scripted.returncode == 0, scripted.stdout[-3000:]
+    calibration = tmp_path / "calibration"
+    calibration.mkdir()
+    (calibration / "quest.json").write_text(json.dumps({YAW_KEY: np.pi / 2}))  # the robot's +x to the right
+    args = _record_args(root, "local/peg_vr_webxr", "--dataset.num_episodes=1", "--robot.action_space=pose")
+    args = [a for a in args if not a.startswith("--teleop.type")] + [
+        "--teleop.type=ur5e_vr_pose",
+        "--teleop.backend=webxr",
+        f"--teleop.webxr.server.host={host}",
+        f"--teleop.webxr.server.port={port}",
+        "--teleop.webxr.server.tls=false",
+        f"--teleop.calibration_dir={calibration}",
+        "--teleop.id=quest",
+    ]
+    log = tmp_path / "record.log"
+    with log.open("w") as out, serve([BIN / "lerobot-record", *args], stdout=out, stderr=subprocess.STDOUT) as proc:
+        page = PageStreamer(f"ws://{host}:{port}/ws", connect_timeout_s=90.0)  # until lerobot-record listens
+        try:
+            hand = np.array([0.0, 1.2, 0.0])
+            page.set(position=hand, move=True)
+            time.sleep(0.5)
+            page.move_to(hand + np.array([0.0, 0.0, -0.03]), 1.0, move=True)  # forward: XR -z
+            returncode = proc.wait(timeout=120)
+        finally:
+            page.close()
+    assert returncode == 0, log.read_text()[-3000:]
+    assert "Traceback" not in log.read_text()
+
+    def features(dataset_root: Path) -> dict:
+        info = json.loads((dataset_root / "meta" / "info.json").read_text())["features"]
+        return {k: (v["dtype"], v["shape"], v.get("names")) for k, v in info.items()}
+
+    assert features(root) == features(twin_root)
+    frames = LeRobotDataset("local/peg_vr_webxr", root=root)
+    actions = np.stack([frames[i]["action"].numpy() for i in (0, frames.num_frames - 1)])
+    np.testing.assert_allclose(actions[1, :3] - actions[0, :3], [0.0, 0.03, 0.0], atol=3e-3)
+    y = STATE_NAMES.index("ee.y")
+    moved = frames[frames.num_frames - 1]["observation.state"][y] - frames[0]["observation.state"][y]
+    assert 0.02 < float(moved) < 0.04
 
 
 def test_lerobot_teleoperate_runs_the_bilateral_pair_on_the_twin() -> None:

@@ -1,6 +1,7 @@
 """Builds the arm backend a robot or teleoperator config asks for; the device classes hold no backend code."""
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,6 +14,9 @@ from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
 from wrench_act.drivers.ur_rtde_leader import LeaderSettings
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim.config_twin import TwinConfig, TwinPhysics
+
+if TYPE_CHECKING:
+    from wrench_act.teleop.ur5e_vr_pose.config_ur5e_vr_pose import UR5eVRPoseConfig
 
 BACKENDS = ("twin", "ur_rtde")
 
@@ -177,10 +181,24 @@ def make_leader_backend(
     return TwinLeaderArm(task, twin_id=twin_id, seed=seed)
 
 
-def make_vr_controller_backend(backend: str, task: str, twin_id: str, seed: int):
-    """The VR pose source: the twin's scripted person pointing a controller (a headset backend is issue 13's)."""
-    if backend != "twin":
-        raise ValueError(f"ur5e_vr_pose backend {backend!r} is not available; available: ['twin']")
+VR_BACKENDS = ("twin", "webxr")
+
+
+def make_vr_controller_backend(config: "UR5eVRPoseConfig"):
+    """The VR pose source: the twin's scripted person pointing a controller, or a real one over WebXR."""
+    if config.backend not in VR_BACKENDS:
+        raise ValueError(f"ur5e_vr_pose backend {config.backend!r} is not available; available: {list(VR_BACKENDS)}")
+    if config.backend == "webxr":
+        from functools import partial
+
+        from wrench_act.drivers.webxr_controller import WebXRController, twin_follower_pose, ur_rtde_follower_pose
+
+        check_backend(config.follower_backend)
+        if config.follower_backend == "ur_rtde":
+            follower = partial(ur_rtde_follower_pose, config.follower_ip)
+        else:
+            follower = partial(twin_follower_pose, config.twin_id)
+        return WebXRController(config.webxr, follower)
     from wrench_act.sim.vr_controller import TwinVRController
 
-    return TwinVRController(task, twin_id=twin_id, seed=seed)
+    return TwinVRController(config.task, twin_id=config.twin_id, seed=config.seed)

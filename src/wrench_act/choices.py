@@ -5,6 +5,8 @@ from typing import Literal
 
 # Where an arm runs: the MuJoCo twin, or the real UR5e through the ur_rtde wheel (`backends.py`).
 Backend = Literal["twin", "ur_rtde"]
+# Where `ur5e_vr_pose` gets its poses: the twin's scripted person, or a real headset or phone over WebXR.
+VRBackend = Literal["twin", "webxr"]
 # What the policy commands: the TCP wrench, or a TCP pose for the impedance baseline (`features.py`).
 ActionSpace = Literal["wrench", "pose"]
 # The twin's tasks (`sim/tasks/__init__.py`).

@@ -26,3 +26,7 @@ class TwinNotFoundError(WrenchActError, LookupError):
 
 class ArmConnectionLostError(WrenchActError, ConnectionError):
     """The link to the arm dropped while in use; the arm's own watchdog stops force mode."""
+
+
+class TeleopStreamLostError(WrenchActError, ConnectionError):
+    """A teleoperation stream (the VR controller's) stopped for longer than its limit."""

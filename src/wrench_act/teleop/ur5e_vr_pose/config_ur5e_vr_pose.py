@@ -1,10 +1,11 @@
-"""Configuration of the `ur5e_vr_pose` teleoperator: VR-style pose teleoperation (the paper's position baseline)."""
+"""Configuration of the `ur5e_vr_pose` teleoperator: VR pose teleoperation (the paper's position baseline)."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
-from wrench_act.choices import Backend, TaskName
+from wrench_act.choices import Backend, TaskName, VRBackend
+from wrench_act.drivers.webxr_controller import WebXRSettings
 
 
 @TeleoperatorConfig.register_subclass("ur5e_vr_pose")
@@ -12,14 +13,20 @@ from wrench_act.choices import Backend, TaskName
 class UR5eVRPoseConfig(TeleoperatorConfig):
     """A VR controller commanding TCP poses; pair it with `--robot.action_space=pose`.
 
-    On the twin a scripted person points the controller. A real headset backend (Meta Quest) is not built yet.
+    `backend=twin`: a scripted person points the controller on the twin. `backend=webxr`: a Quest 3 browser (or a
+    phone) streams its controller through the `teleop` package's WebXR page (`--teleop.webxr.*`); the target
+    starts at the follower's pose, read from the twin (`follower_backend=twin`, `twin_id`) or from the real
+    follower's controller over RTDE (`follower_backend=ur_rtde`, `follower_ip`).
     """
 
-    backend: Backend = "twin"
+    backend: VRBackend = "twin"
     task: TaskName = "peg_insertion"
     seed: int = 0
     twin_id: str = "default"
+    follower_backend: Backend = "twin"
+    follower_ip: str = ""
+    webxr: WebXRSettings = field(default_factory=WebXRSettings)
 
     def __post_init__(self) -> None:
-        if self.backend != "twin":
-            raise ValueError(f"ur5e_vr_pose backend {self.backend!r} is not available; available: ['twin']")
+        if self.backend == "webxr" and self.follower_backend == "ur_rtde" and not self.follower_ip:
+            raise ValueError("ur5e_vr_pose with follower_backend=ur_rtde needs --teleop.follower_ip")
