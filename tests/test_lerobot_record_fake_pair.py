@@ -10,11 +10,12 @@ import pytest
 
 from tests.cli import BIN, run_cli
 from tests.fake_ur import dashboard, fake_ur
-from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.features import CAMERA_NAMES, POSE_ACTION_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
 pytestmark = pytest.mark.slow
 
 FOLLOWER, LEADER = "127.0.0.41", "127.0.0.42"
+VR_PAGE_HOST, VR_PAGE_PORT = "127.0.0.43", 4443
 HEIGHT, WIDTH, FPS, EPISODE_S = 48, 64, 50, 4
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "record_fake_pair.json"
 
@@ -124,3 +125,59 @@ def test_record_keeps_saved_episodes_when_the_follower_protective_stops(pair: Pa
     ds = LeRobotDataset("local/fake_pair_fault", root=pair / "fake_pair_fault")
     assert ds.meta.total_episodes == 1, "the episode recorded before the fault was lost"
     ds[ds.num_frames - 1]  # its last frame decodes
+
+
+def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Path) -> None:
+    """The shipped fake VR config: a loopback client speaking the WebXR page's messages drives the follower
+    through the ur_rtde driver in the pose action space; 3 cm of forward hand motion (the robot's +y with the
+    saved calibration) shows in the recorded actions and the arm's path."""
+    import subprocess
+    import time
+
+    from lerobot.datasets import LeRobotDataset
+
+    from tests.cli import serve
+    from tests.webxr_page import PageStreamer
+    from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
+
+    config = json.loads((CONFIG.parent / "record_fake_vr.json").read_text())
+    robot, teleop, dataset = config["robot"], config["teleop"], config["dataset"]
+    robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
+    for camera in robot["cameras"].values():
+        camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
+    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0}
+    calibration = pair / "vr_calibration"
+    calibration.mkdir(exist_ok=True)
+    (calibration / f"{teleop['id']}.json").write_text(json.dumps({YAW_KEY: np.pi / 2}))
+    teleop.update(follower_ip=FOLLOWER, calibration_dir=str(calibration))
+    teleop["webxr"]["server"].update(host=VR_PAGE_HOST, port=VR_PAGE_PORT, tls=False)
+    dataset.update(
+        repo_id="local/fake_vr", root=str(pair / "fake_vr"), fps=FPS, episode_time_s=EPISODE_S,
+        reset_time_s=0.5, num_episodes=1, push_to_hub=False,
+    )
+    path = pair / "fake_vr.json"
+    path.write_text(json.dumps(config))
+    assert dashboard(FOLLOWER, "fake reset 0").startswith("fake: scene reset")  # away from the last task's hole
+
+    log = pair / "record_vr.log"
+    command = [BIN / "lerobot-record", f"--config_path={path}", "--dataset.rgb_encoder.vcodec=h264"]
+    with log.open("w") as out, serve(command, stdout=out, stderr=subprocess.STDOUT) as proc:
+        page = PageStreamer(f"ws://{VR_PAGE_HOST}:{VR_PAGE_PORT}/ws", connect_timeout_s=90.0)
+        try:
+            hand = np.array([0.0, 1.2, 0.0])
+            page.set(position=hand, move=True)
+            time.sleep(1.0)
+            page.move_to(hand + np.array([0.0, 0.0, -0.03]), 1.0, move=True)  # forward: XR -z
+            returncode = proc.wait(timeout=180)
+        finally:
+            page.close()
+    output = log.read_text()
+    assert returncode == 0 and "Traceback" not in output, output[-4000:]
+    ds = LeRobotDataset("local/fake_vr", root=pair / "fake_vr")
+    assert ds.meta.features["action"]["names"] == list(POSE_ACTION_NAMES)
+    assert ds.meta.features["observation.state"]["names"] == list(STATE_NAMES)
+    actions = np.stack([ds.hf_dataset[i]["action"].numpy() for i in (0, ds.num_frames - 1)])
+    np.testing.assert_allclose(actions[1, :3] - actions[0, :3], [0.0, 0.03, 0.0], atol=3e-3)
+    y = STATE_NAMES.index("ee.y")
+    moved = ds.hf_dataset[ds.num_frames - 1]["observation.state"][y] - ds.hf_dataset[0]["observation.state"][y]
+    assert 0.02 < float(moved) < 0.04, f"the follower moved {float(moved) * 100:.1f} cm along +y, not ~3 cm"

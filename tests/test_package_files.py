@@ -32,3 +32,26 @@ def test_checkout_configs_folder_is_the_packaged_one() -> None:
 def test_unknown_packaged_config_names_the_available_ones() -> None:
     with pytest.raises(FileNotFoundError, match="train_wrench_act_cpu_smoke.json"):
         packaged_config("nonexistent.json")
+
+
+@pytest.mark.parametrize(
+    "name, teleop_type",
+    [
+        ("record_fake_pair.json", "UR5eBilateralLeaderConfig"),
+        ("record_real_pair.json", "UR5eBilateralLeaderConfig"),
+        ("record_fake_vr.json", "UR5eVRPoseConfig"),
+        ("record_real_vr.json", "UR5eVRPoseConfig"),
+    ],
+)
+def test_shipped_record_configs_parse_as_lerobot_record_configs(name: str, teleop_type: str) -> None:
+    """`lerobot-record --config_path=<shipped file>` gets past its parser: every field exists with a valid value."""
+    import draccus
+    from lerobot.scripts.lerobot_record import RecordConfig
+
+    import wrench_act  # noqa: F401 - registers the robot and teleoperator types
+
+    config = draccus.parse(config_class=RecordConfig, config_path=str(packaged_config(name)), args=[])
+    assert type(config.robot).__name__ == "UR5eFollowerConfig" and config.robot.backend == "ur_rtde"
+    assert type(config.teleop).__name__ == teleop_type
+    if teleop_type == "UR5eVRPoseConfig":
+        assert config.robot.action_space == "pose" and config.teleop.follower_ip == config.robot.robot_ip
