@@ -189,3 +189,22 @@ def test_malformed_messages_are_counted_and_the_stream_goes_on(rig: dict) -> Non
     time.sleep(0.2)
     assert server.bad_messages == 4
     assert np.all(np.isfinite(pose_of(step(rig, 0.1))))
+
+
+def test_lerobot_calibrate_flow_saves_a_calibration_that_a_later_session_uses(rig: dict) -> None:
+    """What lerobot-calibrate does: connect(calibrate=False), calibrate(), disconnect; the next connect reads it."""
+    teleop = rig["teleop"]
+    teleop.connect(calibrate=False)
+    assert not teleop.is_calibrated
+    page = rig["page"] = PageStreamer(rig["url"])
+    page.set(position=HAND, move=False)
+    calibrating = threading.Thread(target=teleop.calibrate)
+    calibrating.start()
+    time.sleep(0.1)
+    page.move_to(HAND - 0.15 * BACK, 0.3, move=True)  # the robot's +x straight ahead: yaw 0
+    time.sleep(0.4)
+    page.set(move=False)
+    calibrating.join(timeout=10.0)
+    teleop.disconnect()
+    later = UR5eVRPose(teleop.config)
+    assert later.is_calibrated and later.yaw_rad == pytest.approx(0.0, abs=0.02)

@@ -154,7 +154,10 @@ class WebXRController:
         """The pose target (6,) and gripper command (0 open, 1 closed) now."""
         server, follower, target = self._require(), self._require_follower(), self.target
         if target is None:
-            raise ArmNotConnectedError("the WebXR controller has no calibration yet; call start(yaw_rad) first")
+            raise ArmNotConnectedError(
+                "ur5e_vr_pose has no calibration yet: run lerobot-calibrate --teleop.type=ur5e_vr_pose "
+                "--teleop.backend=webxr (or connect with calibrate=True)"
+            )
         now = time.monotonic()
         sample = server.latest()
         if sample is None or now - sample.received_s > self.settings.hold_s:

@@ -49,12 +49,10 @@ class UR5eVRPose(Teleoperator):
         self.controller = make_vr_controller_backend(self.config)
         self.controller.connect()
         if self.config.backend == "webxr":
-            if not self.is_calibrated:
-                if not calibrate:
-                    self.disconnect()
-                    raise DeviceNotConnectedError(f"{self} has no calibration at {self.calibration_fpath}")
+            if not self.is_calibrated and calibrate:
                 self.calibrate()
-            self.controller.start(self.yaw_rad)
+            elif self.is_calibrated:
+                self.controller.start(self.yaw_rad)
 
     def calibrate(self) -> None:
         """Headset: the operator moves the controller along the robot's +x; the yaw is saved for later sessions."""
@@ -63,6 +61,7 @@ class UR5eVRPose(Teleoperator):
         self.yaw_rad = self.controller.calibrate()
         self._save_calibration()
         print(f"VR calibration saved to {self.calibration_fpath}")
+        self.controller.start(self.yaw_rad)
 
     def _load_calibration(self, fpath: Path | None = None) -> None:
         data = json.loads((fpath or self.calibration_fpath).read_text())
