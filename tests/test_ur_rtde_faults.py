@@ -221,3 +221,60 @@ def test_configured_tcp_offset_is_set_on_connect_when_the_controller_differs(fak
     finally:
         control.stopScript()
         control.disconnect()
+
+
+def test_stalled_vr_stream_releases_the_real_follower_to_its_watchdog(fake, make_follower, tmp_path) -> None:
+    """The pose follower on the ur_rtde driver, driven by the WebXR teleoperator: when the page's stream stalls,
+    get_action waits, the driver's 500 Hz loop gets no fresh target and its watchdog leaves zero wrench plus
+    damping; when the stream resumes the target restarts at the arm's measured pose."""
+    import json
+    import threading
+
+    from tests.webxr_page import PageStreamer
+    from wrench_act.drivers.webxr_controller import WebXRSettings
+    from wrench_act.drivers.webxr_stream import WebXRServerSettings
+    from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
+    from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
+
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
+    robot = make_follower(
+        backend="ur_rtde", robot_ip=HOST, ur_rtde=DRIVER, action_space="pose",
+        camera_configs=fake_ur_cameras(HOST, 32, 32),
+    )
+    (tmp_path / "quest.json").write_text(json.dumps({YAW_KEY: 0.0}))
+    page_port = 4444
+    settings = WebXRSettings(server=WebXRServerSettings(host=HOST, port=page_port, tls=False), lost_timeout_s=5.0)
+    teleop = UR5eVRPose(
+        UR5eVRPoseConfig(
+            backend="webxr", follower_backend="ur_rtde", follower_ip=HOST, webxr=settings,
+            calibration_dir=tmp_path, id="quest",
+        )
+    )
+    connecting = threading.Thread(target=teleop.connect)
+    connecting.start()
+    page = PageStreamer(f"ws://{HOST}:{page_port}/ws")
+    try:
+        page.set(move=True)
+        connecting.join(timeout=10.0)
+        for _ in range(15):
+            robot.send_action(teleop.get_action())
+            time.sleep(PERIOD_S)
+        assert not robot.arm.read_state().watchdog_tripped
+        page.pause()
+        time.sleep(0.4)  # past hold_s
+        result: dict = {}
+        blocked = threading.Thread(target=lambda: result.update(action=teleop.get_action()))
+        blocked.start()
+        time.sleep(0.5)
+        assert blocked.is_alive(), "get_action returned a target from a stale stream"
+        assert robot.arm.read_state().watchdog_tripped
+        page.resume()
+        blocked.join(timeout=3.0)
+        assert not blocked.is_alive()
+        target = np.array([result["action"][k] for k in ("ee.x", "ee.y", "ee.z")])
+        np.testing.assert_allclose(target, robot.arm.read_state().tcp_pose[:3], atol=2e-3)
+    finally:
+        page.close()
+        if teleop.is_connected:
+            teleop.disconnect()

@@ -149,8 +149,12 @@ def test_stalled_stream_releases_the_arm_to_damping_and_resumes_without_a_jump(r
     page.set(move=True)
     step(rig, 0.1)
     page.move_to(HAND + 0.15 * RIGHT - 0.02 * BACK, 0.2, move=True)
-    step(rig, 0.4)
+    before = pose_of(step(rig, 0.4))
     page.pause()
+    started = time.monotonic()
+    held = pose_of(rig["teleop"].get_action())  # within hold_s: the last target, at once
+    assert time.monotonic() - started < 0.1
+    np.testing.assert_allclose(held, before, atol=2e-3)
     result: dict = {}
     blocked = threading.Thread(target=lambda: result.update(action=rig["teleop"].get_action()))
     time.sleep(0.3)  # past hold_s: the next get_action waits for the stream
