@@ -29,6 +29,7 @@ import numpy as np
 from wrench_act.arm.interface import ArmState, ForceModeSettings
 from wrench_act.control.command_loop import CommandLoop
 from wrench_act.drivers.driver_process import DriverProcessSettings
+from wrench_act.drivers.ur_rtde_stop import disconnect_interfaces, stop_control_script
 from wrench_act.errors import (
     ArmConnectionLostError,
     ArmNotConnectedError,
@@ -408,18 +409,8 @@ class UrRtdeFollowerArm:
         inside a call whose write failed and re-uploads its script, which then re-applies the last forceMode with
         no watchdog armed: after a lost link that reconnected, this stop is what ends force mode."""
         c = self._control
-        if c is None:
-            return
-        try:
-            if not c.isConnected():
-                return  # the link is gone: the controller's watchdog ends force mode
-            if c.isProgramRunning():
-                c.forceModeStop()
-            c.stopScript()
-        except RuntimeError as exc:
-            logger.warning(
-                "UR5e %s: stop sequence incomplete (%s); the controller watchdog ends force mode", self.robot_ip, exc
-            )
+        if c is not None:
+            stop_control_script(c, True, c.forceModeStop, f"UR5e {self.robot_ip}")
 
     # ----------------------------------------------------------------------------------------- interface
     def _require(self) -> None:
@@ -506,12 +497,7 @@ class UrRtdeFollowerArm:
         if self._link_lost:
             logger.warning("UR5e %s: the control interface is left open after the lost link (see _fail)", self.robot_ip)
             self._abandoned.append(self._control)  # kept alive: its destructor would race like disconnect()
-        for interface in interfaces:
-            if interface is not None:
-                try:
-                    interface.disconnect()
-                except RuntimeError:
-                    pass
+        disconnect_interfaces(*interfaces)
         self._control = self._receive = None
         self._link_lost = self._reconnected = False
 

@@ -33,6 +33,7 @@ from wrench_act.drivers.ur_rtde_arm import (
     SILENT_CYCLES_BEFORE_HOLD,
     _import_rtde,
 )
+from wrench_act.drivers.ur_rtde_stop import disconnect_interfaces, stop_control_script
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, SafetyFaultError, WrenchActError
 from wrench_act.spatial import cross3, rotvec_to_matrix, unwrap_rotvec
 
@@ -264,14 +265,7 @@ class UrRtdeLeaderArm:
         c, r = self._control, self._receive
         if c is None or r is None:
             return
-        try:
-            if not (r.isConnected() and c.isConnected()):
-                return
-            if c.isProgramRunning():
-                c.servoStop(10.0)
-            c.stopScript()
-        except RuntimeError as exc:
-            logger.warning("leader UR5e %s: stop sequence incomplete (%s)", self.leader_ip, exc)
+        stop_control_script(c, r.isConnected(), lambda: c.servoStop(10.0), f"leader UR5e {self.leader_ip}")
 
     def stop(self) -> None:
         """Stop mirroring: servoStop, stopScript."""
@@ -289,10 +283,5 @@ class UrRtdeLeaderArm:
 
     def _close(self) -> None:
         self.sensor.stop()
-        for interface in (self._control, self._receive, self._follower):
-            if interface is not None:
-                try:
-                    interface.disconnect()
-                except RuntimeError:
-                    pass
+        disconnect_interfaces(self._control, self._receive, self._follower)
         self._control = self._receive = self._follower = None
