@@ -4,18 +4,19 @@ each cost."""
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from tests.cli import run_cli
+from tests.cli import BIN, run_cli
 from wrench_act.features import POSE_ACTION_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.scripts.generate import PROGRESS_FILE
 from wrench_act.scripts.generate_study import REPORT_FILE, format_report
 
 pytestmark = pytest.mark.slow
 
 
-def _study(root: Path, episodes: int) -> dict:
-    proc = run_cli(
-        "wrench-act-generate-study",
+def _study_args(root: Path, episodes: int) -> list[str]:
+    return [
         f"--root={root}",
         "--repo-prefix=local/study_",
         f"--num-episodes={episodes}",
@@ -23,8 +24,11 @@ def _study(root: Path, episodes: int) -> dict:
         "--camera-height=16",
         "--camera-width=16",
         "--jobs=2",
-        "--convert",
-    )
+    ]
+
+
+def _study(root: Path, episodes: int, *extra: str) -> dict:
+    proc = run_cli("wrench-act-generate-study", *_study_args(root, episodes), "--convert", *extra)
     assert proc.returncode == 0, proc.stdout[-3000:]
     assert "Traceback" not in proc.stdout
     return json.loads((root / REPORT_FILE).read_text())["runs"][-1]
@@ -65,3 +69,56 @@ def test_study_refuses_the_evaluation_only_task(tmp_path: Path) -> None:
     proc = run_cli("wrench-act-generate-study", f"--root={tmp_path}", "--tasks=pen_writing_raised")
     assert proc.returncode == 2 and "invalid choice: 'pen_writing_raised'" in proc.stdout
     assert not (tmp_path / REPORT_FILE).exists()
+
+
+def _episodes(root: Path, repo_id: str) -> list[dict[str, np.ndarray]]:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    table = LeRobotDataset(repo_id, root=root).hf_dataset.with_format("numpy")
+    index = np.asarray(table["episode_index"])
+    return [
+        {key: np.stack(table[key])[index == e] for key in ("action", "observation.state")} for e in np.unique(index)
+    ]
+
+
+def test_ctrl_c_keeps_every_saved_episode_and_the_rerun_equals_an_uninterrupted_study(tmp_path: Path) -> None:
+    """Ctrl-C as a terminal sends it (to the whole process group) while both workers write: exit 130 with one
+    line, no traceback, the saved episodes kept; the rerun finishes, and each dataset equals, episode for episode,
+    the one an uninterrupted study makes."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    reference = tmp_path / "reference"
+    proc = run_cli("wrench-act-generate-study", *_study_args(reference, 2))
+    assert proc.returncode == 0, proc.stdout[-3000:]
+
+    root = tmp_path / "interrupted"
+    env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
+    study = subprocess.Popen(
+        [str(BIN / "wrench-act-generate-study"), *_study_args(root, 2)], env=env, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True, start_new_session=True,
+    )
+    progress = [root / f"peg_insertion_{style}" / "meta" / PROGRESS_FILE for style in ("bilateral", "vr")]
+    deadline = time.monotonic() + 180
+    while not any(p.exists() and json.loads(p.read_text() or "{}").get("attempts") for p in progress):
+        assert study.poll() is None and time.monotonic() < deadline, "no episode was saved before the deadline"
+        time.sleep(0.05)
+    time.sleep(0.3)  # into a second episode
+    os.killpg(study.pid, signal.SIGINT)
+    output, _ = study.communicate(timeout=120)
+    assert study.returncode == 130, output[-3000:]
+    assert "Traceback" not in output, output[-3000:]
+    assert output.strip().splitlines()[-1] == "wrench-act-generate-study: interrupted", output[-2000:]
+    assert "keeps 1 episodes" in output or "keeps 0 episodes" in output, output[-2000:]
+
+    resumed = run_cli("wrench-act-generate-study", *_study_args(root, 2))
+    assert resumed.returncode == 0, resumed.stdout[-3000:]
+    for style in ("bilateral", "vr"):
+        name, repo_id = f"peg_insertion_{style}", f"local/study_peg_insertion_{style}"
+        expected, got = _episodes(reference / name, repo_id), _episodes(root / name, repo_id)
+        assert len(got) == len(expected) == 2
+        for e, (a, b) in enumerate(zip(expected, got, strict=True)):
+            for key in a:
+                np.testing.assert_array_equal(a[key], b[key], err_msg=f"{style} episode {e} {key}")

@@ -261,11 +261,11 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
     into `cfg.root` with LeRobot's `aggregate_datasets`. Interrupted, the shards resume; the merged dataset
     appears at `cfg.root` only once it is complete, and the shards are then deleted (their seeds and attempts
     are kept in `meta/wrench_act_shards.json`)."""
-    import multiprocessing
     import shutil
-    from concurrent.futures import ProcessPoolExecutor
 
     from lerobot.datasets.aggregate import aggregate_datasets
+
+    from wrench_act.scripts.worker_pool import run_task, worker_pool
 
     if (cfg.root / "meta" / "info.json").exists():
         found = json.loads((cfg.root / "meta" / "info.json").read_text())["total_episodes"]
@@ -276,9 +276,9 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
             )
         return cfg.root
     parts = shard_configs(cfg, shards, work_dir)
-    # Spawned workers: each builds its own MuJoCo model and renderer context.
-    with ProcessPoolExecutor(max_workers=len(parts), mp_context=multiprocessing.get_context("spawn")) as pool:
-        list(pool.map(generate, parts))
+    with worker_pool(len(parts)) as pool:
+        for future in [pool.submit(run_task, generate, part) for part in parts]:
+            future.result()
     merging = work_dir / "merged"
     shutil.rmtree(merging, ignore_errors=True)  # a merge that was interrupted starts again
     quiet_ffmpeg_info()  # the merge remuxes every video

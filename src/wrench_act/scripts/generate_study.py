@@ -15,18 +15,18 @@ With `--convert` every dataset is also converted to the other action space throu
 import argparse
 import json
 import logging
-import multiprocessing
 import os
 import platform
 import shutil
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.scripts.convert import convert_dataset
 from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, GenerateConfig, generate
+from wrench_act.scripts.worker_pool import run_task, worker_pool
 from wrench_act.sim.tasks import TASKS, TRAINING_TASKS
 
 REPORT_FILE = "study_generation.json"
@@ -144,24 +144,32 @@ def study_configs(args: argparse.Namespace) -> list[GenerateConfig]:
 def generate_study(args: argparse.Namespace) -> dict:
     """Generate every dataset, `args.jobs` at a time; returns and writes the report."""
     args.root.mkdir(parents=True, exist_ok=True)
+    report_path = args.root / REPORT_FILE
+    if not report_path.exists():  # marks the folder as this command's from the start: an interrupted run resumes
+        report_path.write_text(json.dumps({"runs": []}))
     configs = study_configs(args)
     t0 = time.perf_counter()
     records = []
-    # Spawned workers: each builds its own MuJoCo model and renderer context.
-    with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(generate_one, cfg): cfg for cfg in configs}
-        for future in as_completed(futures):
-            record = future.result()
-            records.append(record)
-            print(
-                f"[study] {record['task']} {record['style']}: {record['episodes_total']} episodes, "
-                f"+{record['episodes_added']} in {record['wall_s'] / 60:.1f} min",
-                flush=True,
-            )
-        conversions = []
-        if args.convert:
-            jobs = [pool.submit(convert_one, r, args.root, args.repo_prefix) for r in records]
-            conversions = [job.result() for job in jobs]
+    try:
+        with worker_pool(args.jobs) as pool:
+            futures = {pool.submit(run_task, generate_one, cfg): cfg for cfg in configs}
+            for future in as_completed(futures):
+                record = future.result()
+                records.append(record)
+                print(
+                    f"[study] {record['task']} {record['style']}: {record['episodes_total']} episodes, "
+                    f"+{record['episodes_added']} in {record['wall_s'] / 60:.1f} min",
+                    flush=True,
+                )
+            conversions = []
+            if args.convert:
+                jobs = [pool.submit(run_task, convert_one, r, args.root, args.repo_prefix) for r in records]
+                conversions = [job.result() for job in jobs]
+    except KeyboardInterrupt:
+        for cfg in configs:
+            kept = sum(a["success"] or cfg.keep_failures for a in _attempts(cfg.root))
+            print(f"[study] interrupted: {cfg.root} keeps {kept} episodes; rerun the command to go on", flush=True)
+        raise
     wall_s = time.perf_counter() - t0
     added = sum(r["episodes_added"] for r in records)
     report = {
@@ -177,8 +185,7 @@ def generate_study(args: argparse.Namespace) -> dict:
         "conversions": sorted(conversions, key=lambda r: r["repo_id"]),
     }
     # One entry per run: a rerun that only extends (or finds nothing to add) keeps the earlier runs' timings.
-    report_path = args.root / REPORT_FILE
-    runs = json.loads(report_path.read_text())["runs"] if report_path.exists() else []
+    runs = json.loads(report_path.read_text())["runs"]
     report_path.write_text(json.dumps({"runs": [*runs, report]}, indent=1))
     return report
 
@@ -240,8 +247,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> None:
-    report = generate_study(parse_args(argv))
-    print(format_report(report))
+    from wrench_act.scripts.cli_args import run
+
+    args = parse_args(argv)
+    run("wrench-act-generate-study", lambda: print(format_report(generate_study(args))))
 
 
 if __name__ == "__main__":
