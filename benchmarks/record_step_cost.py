@@ -47,6 +47,7 @@ def _instrument(durations: dict[str, list[float]]) -> None:
 
     def get_observation(self):
         t0 = time.perf_counter()
+        durations["step_start"].append(t0)
         obs = state_dict(self.arm.read_state())
         t1 = time.perf_counter()
         for name, camera in self.cameras.items():
@@ -128,6 +129,9 @@ def main() -> None:
         for i, part in enumerate(PARTS)
     }
     target = a.episodes * a.episode_s * 50
+    # Step periods within episodes (a gap over 1 s is the pause between two episodes).
+    periods = np.diff(np.asarray(durations["step_start"]))
+    periods = periods[periods < 1.0]
     report = {
         "machine": f"{platform.machine()}, {os.cpu_count()} cores",
         "camera": [a.height, a.width],
@@ -142,6 +146,9 @@ def main() -> None:
             for part, v in table.items()
         },
         "step_ms": {"median": 1e3 * float(np.median(total)), "p99": 1e3 * float(np.percentile(total, 99))},
+        # lerobot-record sleeps for what is left of 20 ms after each step, so every late wake-up and every
+        # untimed part of its loop (processors, sleep overshoot) lengthens the period: frames kept ~ 20 / mean.
+        "period_ms": {"median": 1e3 * float(np.median(periods)), "mean": 1e3 * float(np.mean(periods))},
         "overrun_steps": int(over.sum()),
         "overrun_largest_part": blame,
     }
