@@ -11,7 +11,7 @@ import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from tests.cli import BIN, interrupt_after, run_cli, serve
-from tests.webxr_page import PageStreamer
+from tests.webxr_page import record_moving_forward
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
 
@@ -215,19 +215,9 @@ def test_webxr_page_records_the_same_pose_schema_and_its_motion(tmp_path: Path) 
         f"--teleop.calibration_dir={calibration}",
         "--teleop.id=quest",
     ]
-    log = tmp_path / "record.log"
-    with log.open("w") as out, serve([BIN / "lerobot-record", *args], stdout=out, stderr=subprocess.STDOUT) as proc:
-        page = PageStreamer(f"ws://{host}:{port}/ws", connect_timeout_s=90.0)  # until lerobot-record listens
-        try:
-            hand = np.array([0.0, 1.2, 0.0])
-            page.set(position=hand, move=True)
-            time.sleep(0.5)
-            page.move_to(hand + np.array([0.0, 0.0, -0.03]), 1.0, move=True)  # forward: XR -z
-            returncode = proc.wait(timeout=120)
-        finally:
-            page.close()
-    assert returncode == 0, log.read_text()[-3000:]
-    assert "Traceback" not in log.read_text()
+    command = [BIN / "lerobot-record", *args]
+    returncode, output = record_moving_forward(command, tmp_path / "record.log", f"ws://{host}:{port}/ws", 0.03, 0.5)
+    assert returncode == 0 and "Traceback" not in output, output[-3000:]
 
     def features(dataset_root: Path) -> dict:
         info = json.loads((dataset_root / "meta" / "info.json").read_text())["features"]

@@ -131,13 +131,9 @@ def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Pa
     """The shipped fake VR config: a loopback client speaking the WebXR page's messages drives the follower
     through the ur_rtde driver in the pose action space; 3 cm of forward hand motion (the robot's +y with the
     saved calibration) shows in the recorded actions and the arm's path."""
-    import subprocess
-    import time
-
     from lerobot.datasets import LeRobotDataset
 
-    from tests.cli import serve
-    from tests.webxr_page import PageStreamer
+    from tests.webxr_page import record_moving_forward
     from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
 
     config = json.loads((CONFIG.parent / "record_fake_vr.json").read_text())
@@ -159,19 +155,9 @@ def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Pa
     path.write_text(json.dumps(config))
     assert dashboard(FOLLOWER, "fake reset 0").startswith("fake: scene reset")  # away from the last task's hole
 
-    log = pair / "record_vr.log"
     command = [BIN / "lerobot-record", f"--config_path={path}", "--dataset.rgb_encoder.vcodec=h264"]
-    with log.open("w") as out, serve(command, stdout=out, stderr=subprocess.STDOUT) as proc:
-        page = PageStreamer(f"ws://{VR_PAGE_HOST}:{VR_PAGE_PORT}/ws", connect_timeout_s=90.0)
-        try:
-            hand = np.array([0.0, 1.2, 0.0])
-            page.set(position=hand, move=True)
-            time.sleep(1.0)
-            page.move_to(hand + np.array([0.0, 0.0, -0.03]), 1.0, move=True)  # forward: XR -z
-            returncode = proc.wait(timeout=180)
-        finally:
-            page.close()
-    output = log.read_text()
+    url = f"ws://{VR_PAGE_HOST}:{VR_PAGE_PORT}/ws"
+    returncode, output = record_moving_forward(command, pair / "record_vr.log", url, 0.03, 1.0)
     assert returncode == 0 and "Traceback" not in output, output[-4000:]
     ds = LeRobotDataset("local/fake_vr", root=pair / "fake_vr")
     assert ds.meta.features["action"]["names"] == list(POSE_ACTION_NAMES)

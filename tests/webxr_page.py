@@ -7,8 +7,10 @@ orientation x/y/z/w, move, gripper 'open'/'close', fps, scale, reservedButtonA/B
 
 import contextlib
 import json
+import subprocess
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 from websockets.sync.client import connect
@@ -112,3 +114,25 @@ def _plain(value):
     if isinstance(value, dict):
         return {k: _plain(v) for k, v in value.items()}
     return float(value) if isinstance(value, np.floating) else value
+
+
+HAND_M = np.array([0.0, 1.2, 0.0])  # where the page's controller starts (WebXR local-floor, m)
+
+
+def record_moving_forward(
+    command: list, log: Path, ws_url: str, forward_m: float, settle_s: float, timeout_s: float = 180.0
+) -> tuple[int, str]:
+    """Run `command` (a lerobot-record with the WebXR teleoperator) while the page holds the clutch and moves the
+    controller `forward_m` forward (XR -z) over 1 s after `settle_s`; its exit status and output."""
+    from tests.cli import serve
+
+    with log.open("w") as out, serve(command, stdout=out, stderr=subprocess.STDOUT) as proc:
+        page = PageStreamer(ws_url, connect_timeout_s=90.0)  # until lerobot-record's server listens
+        try:
+            page.set(position=HAND_M, move=True)
+            time.sleep(settle_s)
+            page.move_to(HAND_M + np.array([0.0, 0.0, -forward_m]), 1.0, move=True)
+            returncode = proc.wait(timeout=timeout_s)
+        finally:
+            page.close()
+    return returncode, log.read_text()
