@@ -212,3 +212,19 @@ def test_lerobot_calibrate_flow_saves_a_calibration_that_a_later_session_uses(ri
     teleop.disconnect()
     later = UR5eVRPose(teleop.config)
     assert later.is_calibrated and later.yaw_rad == pytest.approx(0.0, abs=0.02)
+
+
+def test_a_second_page_is_refused_while_one_streams(rig: dict) -> None:
+    """Only one source drives the arm: another device opening the page cannot inject poses."""
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    page = connect_and_calibrate(rig)
+    server = rig["teleop"].controller.server
+    with connect(rig["url"], open_timeout=2.0) as intruder:
+        with pytest.raises(ConnectionClosed) as closed:
+            intruder.recv(timeout=2.0)
+    assert closed.value.rcvd is not None and closed.value.rcvd.code == 1008
+    assert server.pages_refused == 1 and server.pages_connected == 1
+    page.set(move=True)
+    assert np.all(np.isfinite(pose_of(step(rig, 0.1))))

@@ -9,7 +9,8 @@ a WebSocket to `/ws` on the server that served it and sends, once per XR frame (
 in WebXR's `local-floor` space (m; x right, y up, z back). On a Quest the pose is the right controller's, `move`
 is its squeeze (grip) button and the trigger toggles `gripper`; on a phone it is the phone itself and the on-screen
 buttons. The server here is our own FastAPI app on a uvicorn server we can stop (the package's `Teleop.run()`
-cannot be stopped); only the page comes from the package.
+cannot be stopped); only the page comes from the package. One page at a time streams: a second connection (another
+device on the network) is refused while the first is open.
 """
 
 import asyncio
@@ -30,6 +31,7 @@ logger = logging.getLogger(__name__)
 
 START_TIMEOUT_S = 10.0  # start() waits at most this long for the server to listen
 STOP_TIMEOUT_S = 5.0  # stop() waits at most this long for the server thread
+PING_INTERVAL_S, PING_TIMEOUT_S = 2.0, 5.0  # WebSocket keep-alive ping period, and how long a pong may take (s)
 
 
 @dataclass
@@ -101,6 +103,8 @@ class WebXRPoseServer:
         self._fresh = threading.Condition()
         self.samples_received = 0
         self.bad_messages = 0
+        self.pages_connected = 0
+        self.pages_refused = 0
         self._server = None
         self._thread: threading.Thread | None = None
 
@@ -154,12 +158,21 @@ class WebXRPoseServer:
         @app.websocket("/ws")
         async def stream(websocket: WebSocket) -> None:
             await websocket.accept()
+            if self.pages_connected >= 1:
+                # One source drives the arm: a second page (another device on the network) is turned away.
+                self.pages_refused += 1
+                logger.warning("WebXR: refused a second page from %s; one is streaming already", websocket.client)
+                await websocket.close(code=1008, reason="another page is streaming to this robot")
+                return
+            self.pages_connected += 1
             logger.info("WebXR: a page connected from %s", websocket.client)
             try:
                 while True:
                     self._receive(await websocket.receive_text())
             except WebSocketDisconnect:
                 logger.info("WebXR: the page disconnected")
+            finally:
+                self.pages_connected -= 1
 
         return app
 
@@ -174,7 +187,17 @@ class WebXRPoseServer:
                 "ssl_certfile": s.ssl_certfile or str(page / "cert.pem"),
                 "ssl_keyfile": s.ssl_keyfile or str(page / "key.pem"),
             }
-        config = uvicorn.Config(self._app(), host=s.host, port=s.port, log_level="warning", lifespan="off", **tls)
+        config = uvicorn.Config(
+            self._app(),
+            host=s.host,
+            port=s.port,
+            log_level="warning",
+            lifespan="off",
+            # A page that vanished (Wi-Fi gone) is dropped within ~7 s, so the headset can connect again.
+            ws_ping_interval=PING_INTERVAL_S,
+            ws_ping_timeout=PING_TIMEOUT_S,
+            **tls,
+        )
         self._server = uvicorn.Server(config)
         self._thread = threading.Thread(target=self._serve, name="webxr-server", daemon=True)
         self._thread.start()
