@@ -51,6 +51,13 @@ CASES = [
     ("wrench-act-rollout", [*R, "--policy.path=/nonexistent"], "--policy.path"),
     ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--inference.mode=bad"], "--inference.mode"),
     ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--dataset.num_episodes=0"], "--dataset.num_episodes"),
+    ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--inference.inference_hz=0"],
+     "--inference.inference_hz"),
+    ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--inference.max_action_age_s=0.001"],
+     "--inference.max_action_age_s"),
+    ("wrench-act-rollout", [*R, "--policy.path={tmp}/dataset", "--dataset.fps=30"], "--dataset.fps"),
+    ("wrench-act-rollout", [*R[:2], "--dataset.root={tmp}/other", *R[3:], "--policy.path={tmp}/dataset"],
+     "--dataset.root"),
 ]
 
 

@@ -52,16 +52,21 @@ class InferenceSchedule:
 
     def __post_init__(self) -> None:
         if self.mode not in ("sync", "ensemble", "async"):
-            raise ValueError(f"unknown inference mode {self.mode!r}; choose sync, ensemble or async")
+            raise ValueError(f"--inference.mode {self.mode!r} is unknown; choose sync, ensemble or async")
         if not 0.0 < self.inference_hz <= self.control_hz:
-            raise ValueError(f"inference_hz must lie in (0, control_hz = {self.control_hz}], got {self.inference_hz}")
+            raise ValueError(
+                f"--inference.inference_hz {self.inference_hz} must lie in (0, {self.control_hz}] "
+                "(0 < rate <= --inference.control_hz)"
+            )
         if self.max_action_age_s < 1.0 / self.inference_hz:
             raise ValueError(
-                f"max_action_age_s ({self.max_action_age_s} s) is shorter than one inference period "
+                f"--inference.max_action_age_s ({self.max_action_age_s} s) is shorter than one inference period "
                 f"({1.0 / self.inference_hz:.3f} s): every open-loop step would be stale"
             )
         if self.mode == "ensemble" and self.inference_hz != self.control_hz:
-            raise ValueError("temporal ensembling infers every control step: leave inference_hz at control_hz")
+            raise ValueError(
+                "--inference.mode=ensemble infers every control step: leave --inference.inference_hz at control_hz"
+            )
 
     @property
     def period_s(self) -> float:

@@ -72,6 +72,9 @@ class RolloutConfig:
             raise ValueError(
                 f"--dataset.fps ({self.dataset.fps}) must equal --inference.control_hz ({self.inference.control_hz})"
             )
+        root = self.dataset.root
+        if root is not None and Path(root).expanduser().exists():
+            raise ValueError(f"--dataset.root {root} exists already: a rollout records a new dataset in a new folder")
         policy_path = parser.get_path_arg("policy")
         if policy_path and policy_path.startswith(("/", ".", "~")) and not Path(policy_path).expanduser().is_dir():
             # A local path, not a hub id (owner/name): never sent to the hub.
