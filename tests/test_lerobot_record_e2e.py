@@ -110,18 +110,37 @@ def test_stock_lerobotdataset_reads_frames_and_episodes(recording: dict) -> None
     assert frame["task"] == TASK
 
 
-def test_each_recorded_episode_starts_from_a_fresh_scene(recording: dict) -> None:
-    """The scripted world resets the scene while lerobot-record saves: episode 2 starts at home, not mid-task."""
+def _assert_each_episode_starts_at_home(repo_id: str, root: Path, episodes: int) -> None:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    ds = LeRobotDataset("local/peg_e2e", root=recording["root"])
+    ds = LeRobotDataset(repo_id, root=root)
+    assert ds.num_episodes == episodes
     z = STATE_NAMES.index("ee.z")
     states = np.stack([ds.hf_dataset[i]["observation.state"] for i in range(len(ds.hf_dataset))])
-    episodes = np.array([ds.hf_dataset[i]["episode_index"] for i in range(len(ds.hf_dataset))])
-    for ep in range(EPISODES):
-        first, last = states[episodes == ep][0], states[episodes == ep][-1]
+    index = np.array([ds.hf_dataset[i]["episode_index"] for i in range(len(ds.hf_dataset))])
+    for ep in range(episodes):
+        first, last = states[index == ep][0], states[index == ep][-1]
         assert first[z] == pytest.approx(0.15, abs=0.005), f"episode {ep} does not start at the home height"
         assert last[z] < first[z] - 0.05, f"episode {ep}: the operator never brought the peg down to the hole"
+
+
+def test_each_recorded_episode_starts_from_a_fresh_scene(recording: dict) -> None:
+    """The scripted world resets the scene when lerobot-record starts the next episode: episode 2 starts at home,
+    not mid-task."""
+    _assert_each_episode_starts_at_home("local/peg_e2e", recording["root"], EPISODES)
+
+
+def test_streaming_encoding_recording_also_starts_each_episode_from_a_fresh_scene(tmp_path: Path) -> None:
+    """Streaming encoding saves an episode at once, so lerobot-record barely pauses between episodes; the scene
+    reset must not depend on that pause."""
+    root = tmp_path / "streaming"
+    proc = run_cli(
+        "lerobot-record",
+        *_record_args(root, "local/peg_streaming", "--dataset.num_episodes=2", "--dataset.reset_time_s=0"),
+        "--dataset.streaming_encoding=true",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    _assert_each_episode_starts_at_home("local/peg_streaming", root, 2)
 
 
 def test_display_data_streams_to_a_rerun_recording(recording: dict) -> None:

@@ -32,9 +32,10 @@ class TwinPhysics:
     ft_noise_torque_nm: float = 0.002
     # Simulated time the arm rests in force mode at the start of each episode, before time zero (s).
     settle_time_s: float = 0.2
-    # Wall-clock pause in the command stream (s) after which the scripted world resets the scene, as a person
-    # does while lerobot-record saves an episode (a pause of 0.45 s or more here; a slow loop step stays under
-    # 0.15 s). Only an episode older than `scene_reset_min_episode_s` of simulated time is reset. Twin only.
+    # The scripted person resets the scene when lerobot-record announces the next episode ("Recording episode
+    # N", `sim/episode_announcements.py`). A caller that never announces gets the reset after a wall-clock pause
+    # in the command stream this long (s), as while an episode is saved (a slow loop step stays under 0.15 s
+    # here). Only an episode older than `scene_reset_min_episode_s` of simulated time is reset. Twin only.
     scene_reset_gap_s: float = 0.3
     scene_reset_min_episode_s: float = 1.0
 

@@ -18,6 +18,7 @@ from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, Inva
 from wrench_act.safety import SafetyLimits
 from wrench_act.sim import registry
 from wrench_act.sim.config_twin import TwinConfig
+from wrench_act.sim.episode_announcements import EpisodeAnnouncements
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.spatial import unwrap_rotvec
 
@@ -48,6 +49,7 @@ class TwinFollowerArm:
         self._total_time_s = 0.0
         self._link_lost = False
         self._simulated_to_wall_s: float | None = None  # wall clock: the monotonic time the simulation has reached
+        self._announcements = EpisodeAnnouncements()  # lerobot-record's "Recording episode N" lines
 
     @property
     def is_connected(self) -> bool:
@@ -57,6 +59,7 @@ class TwinFollowerArm:
         self.twin = Ur5eTwin(self.config)
         self.reset_episode(self.config.seed)
         registry.register_follower(self.twin_id, self)
+        self._announcements.install()
 
     def _require(self) -> Ur5eTwin:
         if self.twin is None:
@@ -87,15 +90,18 @@ class TwinFollowerArm:
     def read_state(self) -> ArmState:
         twin = self._require()
         physics = self.config.physics
-        if (
-            registry.has_operator(self.twin_id)
-            and self._last_command_wall_s is not None
-            and twin.time_s >= physics.scene_reset_min_episode_s
-            and time.monotonic() - self._last_command_wall_s > physics.scene_reset_gap_s
-        ):
-            # The loop paused (lerobot-record saving an episode): the scripted person resets the scene. Without
-            # a person at the leader (a policy rollout) nothing resets, however long the policy takes.
-            self.reset_episode(self.config.seed + twin.episode_index + 1)
+        announced = self._announcements.take()
+        if registry.has_operator(self.twin_id) and twin.time_s >= physics.scene_reset_min_episode_s:
+            # The scripted person resets the scene when lerobot-record starts the next episode. Other callers
+            # get the same when their loop pauses for longer than scene_reset_gap_s (an episode being saved).
+            # Without a person at the leader (a policy rollout) nothing resets, however long the policy takes.
+            paused = (
+                not self._announcements.seen
+                and self._last_command_wall_s is not None
+                and time.monotonic() - self._last_command_wall_s > physics.scene_reset_gap_s
+            )
+            if announced or paused:
+                self.reset_episode(self.config.seed + twin.episode_index + 1)
         self._follow_wall_clock()
         twin.forward()
         pose = twin.tcp_pose()
@@ -173,6 +179,7 @@ class TwinFollowerArm:
         if self.twin is None:
             return
         self.stop()
+        self._announcements.remove()
         registry.unregister_follower(self.twin_id, self)
         self.twin.close()
         self.twin = None
