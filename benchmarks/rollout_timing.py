@@ -7,6 +7,7 @@ deadline misses (and how many of them the loop slept on time and was woken late 
 action age p50 / p99 and the re-inference rate.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/rollout_timing.py [--seconds 10] [--out results/rollout_timing.json]
+        [--size 96x128] [--schedule async] [-- more wrench-act-rollout arguments]
 """
 
 import argparse
@@ -61,14 +62,22 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--size", action="append", choices=[f"{h}x{w}" for h, w in SIZES], help="only these sizes")
+    parser.add_argument("--schedule", action="append", choices=list(SCHEDULES), help="only these schedules")
+    parser.add_argument("extra", nargs="*", help="more wrench-act-rollout arguments for every run (after --)")
     a = parser.parse_args()
     results: dict = {"machine": f"{os.cpu_count()} CPUs", "episode_s": a.seconds}
     with tempfile.TemporaryDirectory() as tmp_dir:
         tmp = Path(tmp_dir)
         for height, width in SIZES:
+            if a.size and f"{height}x{width}" not in a.size:
+                continue
             policy = policy_for(height, width, tmp)
             for name, schedule in SCHEDULES.items():
-                results[f"{height}x{width}_{name}"] = rollout(policy, height, width, schedule, a.seconds, tmp)
+                if a.schedule and name not in a.schedule:
+                    continue
+                args = [*schedule, *a.extra]
+                results[f"{height}x{width}_{name}"] = rollout(policy, height, width, args, a.seconds, tmp)
                 print(name, height, width, json.dumps(results[f"{height}x{width}_{name}"]), flush=True)
     text = json.dumps(results, indent=2)
     print(text)
