@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, run_cli
+from tests.cli import BIN, default_sigint, run_cli
 from wrench_act.features import POSE_ACTION_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.scripts.generate import PROGRESS_FILE
 from wrench_act.scripts.generate_study import REPORT_FILE, format_report
@@ -98,7 +98,7 @@ def test_ctrl_c_keeps_every_saved_episode_and_the_rerun_equals_an_uninterrupted_
     env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
     study = subprocess.Popen(
         [str(BIN / "wrench-act-generate-study"), *_study_args(root, 2)], env=env, stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True, start_new_session=True,
+        stderr=subprocess.STDOUT, text=True, start_new_session=True, preexec_fn=default_sigint,
     )
     progress = [root / f"peg_insertion_{style}" / "meta" / PROGRESS_FILE for style in ("bilateral", "vr")]
     deadline = time.monotonic() + 180
