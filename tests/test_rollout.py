@@ -161,3 +161,31 @@ def test_stalled_policy_releases_the_arm_to_zero_wrench_plus_damping(make_follow
     for action_fx, commanded_fx, vx in released:
         assert commanded_fx == pytest.approx(-kd * vx, abs=0.05), (commanded_fx, vx)
     assert any(vx > 1e-3 for *_, vx in released), "the 5 N push had the arm moving when the policy stalled"
+
+
+def test_slow_first_camera_frame_comes_before_the_episode_clock(make_follower) -> None:
+    """A camera whose first frame takes 150 ms (a RealSense starting, a twin camera thread creating its OpenGL
+    context): the loop observes before time zero, so the first periods still meet their deadlines."""
+    from lerobot.utils.feature_utils import hw_to_dataset_features
+
+    from wrench_act.rollout.loop import run_episode
+    from wrench_act.rollout.schedule import InferenceSchedule, SyncSchedule
+    from wrench_act.sim.config_twin import TwinPhysics
+
+    robot = make_follower(cameras=True, twin_physics=TwinPhysics(clock="wall"))
+    observe, calls = robot.get_observation, {"n": 0}
+
+    def slow_first_frame() -> dict:
+        calls["n"] += 1
+        if calls["n"] == 1:
+            time.sleep(0.15)
+        return observe()
+
+    robot.get_observation = slow_first_frame
+    features = {
+        **hw_to_dataset_features(robot.action_features, "action", True),
+        **hw_to_dataset_features(robot.observation_features, "observation", True),
+    }
+    schedule = SyncSchedule(lambda observation: np.zeros((50, 7)), InferenceSchedule(mode="sync"), time.monotonic)
+    timing = run_episode(robot, schedule, features, 50.0, 0.5)
+    assert timing.steps >= 20 and not {0, 1, 2} & set(timing.missed_periods), timing.summary()

@@ -20,6 +20,9 @@ import numpy as np
 
 logger = logging.getLogger(__name__)
 
+WARMUP_PERIODS = 2  # control periods of observations before an episode's clock starts
+MISSED_PERIODS_REPORTED = 20  # the summary lists the first this many missed periods (where in the episode)
+
 
 @dataclass
 class EpisodeTiming:
@@ -32,6 +35,7 @@ class EpisodeTiming:
     waiting_steps: int = 0  # steps before the episode's first inference result
     inferences: int = 0  # steps that executed from a new inference result
     action_ages_s: list[float] = field(default_factory=list)  # executed actions: now - their observation time
+    missed_periods: list[int] = field(default_factory=list)  # which periods missed their deadline
     duration_s: float = 0.0
 
     def summary(self) -> dict[str, float]:
@@ -45,6 +49,7 @@ class EpisodeTiming:
             "reinference_hz": self.inferences / self.duration_s if self.duration_s > 0 else 0.0,
             "action_age_p50_ms": float(np.percentile(ages, 50) * 1e3) if ages.size else math.nan,
             "action_age_p99_ms": float(np.percentile(ages, 99) * 1e3) if ages.size else math.nan,
+            "first_missed_periods": self.missed_periods[:MISSED_PERIODS_REPORTED],
         }
 
 
@@ -65,6 +70,12 @@ def run_episode(
     action_names = list(robot.action_features)
     timing = EpisodeTiming()
     periods = math.ceil(duration_s * control_hz - 1e-9)
+    # Observations before time zero, a period apart: cameras deliver their first frames (a twin camera thread
+    # creates its OpenGL context and then renders a period behind, a RealSense starts streaming) outside the
+    # episode's deadlines.
+    for _ in range(WARMUP_PERIODS):
+        robot.get_observation()
+        time.sleep(period_s)
     start_s = time.monotonic()
     period = 0
     while period < periods:
@@ -97,10 +108,12 @@ def run_episode(
             on_frame({**frame, **build_dataset_frame(features, sent, prefix="action")})
         if sent_s > due_s + period_s:
             timing.deadline_misses += 1
+            timing.missed_periods.append(period)
             timing.machine_stalls += int(remaining_s > 0.0 and woke_s > due_s + period_s / 2)
         # The next period not yet over; the ones in between are missed.
         following = max(period + 1, int((time.monotonic() - start_s) / period_s))
         timing.deadline_misses += min(following, periods) - period - 1
+        timing.missed_periods.extend(range(period + 1, min(following, periods)))
         period = following
     timing.duration_s = time.monotonic() - start_s
     return timing
