@@ -1,7 +1,6 @@
 """End to end: stock `lerobot-record` with `ur5e_follower` + `ur5e_bilateral_leader` on the twin."""
 
 import json
-import socket
 import subprocess
 import time
 from pathlib import Path
@@ -10,7 +9,7 @@ import numpy as np
 import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-from tests.cli import BIN, interrupt_after, run_cli, serve
+from tests.cli import BIN, free_port, interrupt_after, run_cli, serve
 from tests.webxr_page import record_moving_forward
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
@@ -19,12 +18,6 @@ pytestmark = pytest.mark.slow
 
 EPISODES, EPISODE_S, FPS = 2, 3, 50
 TASK = "Insert the peg into the hole."
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _record_args(root: Path, repo_id: str, *extra: str) -> list[str]:
@@ -51,7 +44,7 @@ def _record_args(root: Path, repo_id: str, *extra: str) -> list[str]:
 def recording(tmp_path_factory: pytest.TempPathFactory) -> dict:
     """One lerobot-record run of two episodes, streaming to a headless rerun server that saves an .rrd."""
     tmp = tmp_path_factory.mktemp("record")
-    root, rrd, port = tmp / "dataset", tmp / "stream.rrd", _free_port()
+    root, rrd, port = tmp / "dataset", tmp / "stream.rrd", free_port()
     server = [BIN / "rerun", "--port", str(port), "--save", rrd]
     # `rerun` is a Python wrapper around the real server binary: `serve` stops the whole process group.
     with serve(server, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL):
@@ -214,7 +207,8 @@ def test_webxr_page_records_the_same_pose_schema_and_its_motion(tmp_path: Path) 
     """A loopback client speaking the WebXR page's messages drives `--teleop.backend=webxr` inside stock
     lerobot-record on the twin follower: the dataset has the twin VR dataset's features, and 3 cm of forward
     hand motion (the robot's +y for the saved calibration) shows in the recorded actions and the arm's path."""
-    twin_root, root, host, port = tmp_path / "vr_twin", tmp_path / "vr_webxr", "127.0.0.92", _free_port()
+    twin_root, root, host = tmp_path / "vr_twin", tmp_path / "vr_webxr", "127.0.0.92"
+    port = free_port(host)
     scripted = run_cli(
         "lerobot-record",
         *_record_args(twin_root, "local/peg_vr_twin", "--dataset.num_episodes=1", "--robot.action_space=pose"),

@@ -3,7 +3,6 @@ the real server, the teleoperator and a twin follower in the pose action space."
 
 import json
 import re
-import socket
 import threading
 import time
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.cli import free_port
 from tests.webxr_page import PageStreamer
 from wrench_act.drivers.webxr_controller import WebXRSettings
 from wrench_act.drivers.webxr_stream import WebXRServerSettings, teleop_page_dir
@@ -26,12 +26,6 @@ PERIOD_S = 0.02
 # WebXR local-floor: x right, y up, z back. The operator stands at the robot's side, facing its +y.
 HAND = np.array([0.0, 1.2, 0.0])
 RIGHT, UP, BACK = np.eye(3)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind((HOST, 0))
-        return s.getsockname()[1]
 
 
 def pose_of(action: dict[str, float]) -> np.ndarray:
@@ -58,7 +52,7 @@ def rig(tmp_path: Path, request: pytest.FixtureRequest):
     )
     robot.connect()
     robot.cameras = {}
-    port = free_port()
+    port = free_port(HOST)
     settings = WebXRSettings(
         server=WebXRServerSettings(host=HOST, port=port, tls=False), hold_s=0.2, lost_timeout_s=1.5
     )

@@ -410,7 +410,7 @@ class UrRtdeFollowerArm:
         no watchdog armed: after a lost link that reconnected, this stop is what ends force mode."""
         c = self._control
         if c is not None:
-            stop_control_script(c, True, c.forceModeStop, f"UR5e {self.robot_ip}")
+            stop_control_script(c, c.forceModeStop, f"UR5e {self.robot_ip}")
 
     # ----------------------------------------------------------------------------------------- interface
     def _require(self) -> None:

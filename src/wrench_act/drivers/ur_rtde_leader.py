@@ -265,7 +265,9 @@ class UrRtdeLeaderArm:
         c, r = self._control, self._receive
         if c is None or r is None:
             return
-        stop_control_script(c, r.isConnected(), lambda: c.servoStop(10.0), f"leader UR5e {self.leader_ip}")
+        stop_control_script(
+            c, lambda: c.servoStop(10.0), f"leader UR5e {self.leader_ip}", receive_connected=r.isConnected()
+        )
 
     def stop(self) -> None:
         """Stop mirroring: servoStop, stopScript."""

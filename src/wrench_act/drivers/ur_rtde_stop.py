@@ -6,11 +6,12 @@ from collections.abc import Callable
 logger = logging.getLogger(__name__)
 
 
-def stop_control_script(control, link_up: bool, end_motion: Callable[[], object], name: str) -> None:
+def stop_control_script(control, end_motion: Callable[[], object], name: str, receive_connected: bool = True) -> None:
     """End the motion (`end_motion()`, e.g. forceModeStop or servoStop) and ur_rtde's control script, only while
-    the link is up: with it gone, ur_rtde would reconnect inside the call and re-upload its script. A call that
-    fails is logged; the controller's own watchdog then ends the motion."""
-    if control is None or not link_up:
+    the link is up (the control interface's, and `receive_connected` for a driver that also watches its receive
+    interface): with it gone, ur_rtde would reconnect inside the call and re-upload its script. A call that fails
+    is logged; the controller's own watchdog then ends the motion."""
+    if control is None or not receive_connected:
         return
     try:
         if not control.isConnected():

@@ -88,7 +88,6 @@ class WebXRController:
         self.target: ClutchedPoseTarget | None = None
         self._episode = 0
         self._anchored = False  # the target starts from the follower's measured pose at the next read
-        self._gripper = 0.0
         self.releases = 0  # how often a stale stream released the arm to damping
 
     @property
@@ -169,8 +168,7 @@ class WebXRController:
             target.reset(follower.tcp_pose())
             self._episode, self._anchored = episode, True
         pose = target.update(sample, now)
-        self._gripper = 1.0 if sample.gripper_closed else 0.0
-        return pose, self._gripper
+        return pose, 1.0 if sample.gripper_closed else 0.0
 
     def _wait_for_stream(
         self, server: WebXRPoseServer, last: ControllerSample | None, count_release: bool = True

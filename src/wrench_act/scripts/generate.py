@@ -265,7 +265,7 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
 
     from lerobot.datasets.aggregate import aggregate_datasets
 
-    from wrench_act.scripts.worker_pool import run_task, worker_pool
+    from wrench_act.scripts.worker_pool import worker_pool
 
     if (cfg.root / "meta" / "info.json").exists():
         found = json.loads((cfg.root / "meta" / "info.json").read_text())["total_episodes"]
@@ -276,8 +276,8 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
             )
         return cfg.root
     parts = shard_configs(cfg, shards, work_dir)
-    with worker_pool(len(parts)) as pool:
-        for future in [pool.submit(run_task, generate, part) for part in parts]:
+    with worker_pool(len(parts)) as submit:
+        for future in [submit(generate, part) for part in parts]:
             future.result()
     merging = work_dir / "merged"
     shutil.rmtree(merging, ignore_errors=True)  # a merge that was interrupted starts again

@@ -26,7 +26,7 @@ from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.scripts.convert import convert_dataset
 from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, GenerateConfig, generate
-from wrench_act.scripts.worker_pool import run_task, worker_pool
+from wrench_act.scripts.worker_pool import worker_pool
 from wrench_act.sim.tasks import TASKS, TRAINING_TASKS
 
 REPORT_FILE = "study_generation.json"
@@ -40,6 +40,11 @@ def dataset_name(task: str, style: str) -> str:
 def _attempts(root: Path) -> list[dict]:
     progress = root / "meta" / PROGRESS_FILE
     return json.loads(progress.read_text())["attempts"] if progress.exists() else []
+
+
+def _episodes_kept(cfg: GenerateConfig, attempts: list[dict]) -> int:
+    """How many of `attempts` became dataset episodes (the successes, or all with `keep_failures`)."""
+    return sum(a["success"] or cfg.keep_failures for a in attempts)
 
 
 def _bytes_on_disk(root: Path) -> int:
@@ -65,7 +70,7 @@ def generate_one(cfg: GenerateConfig) -> dict:
     generate(cfg)
     wall_s = time.perf_counter() - t0
     added = _attempts(cfg.root)[len(before) :]
-    episodes_added = sum(a["success"] or cfg.keep_failures for a in added)
+    episodes_added = _episodes_kept(cfg, added)
     sim_s = sum(a["frames"] for a in added) / cfg.fps
     dataset = _verified(cfg)
     return {
@@ -151,8 +156,8 @@ def generate_study(args: argparse.Namespace) -> dict:
     t0 = time.perf_counter()
     records = []
     try:
-        with worker_pool(args.jobs) as pool:
-            futures = {pool.submit(run_task, generate_one, cfg): cfg for cfg in configs}
+        with worker_pool(args.jobs) as submit:
+            futures = {submit(generate_one, cfg): cfg for cfg in configs}
             for future in as_completed(futures):
                 record = future.result()
                 records.append(record)
@@ -163,11 +168,11 @@ def generate_study(args: argparse.Namespace) -> dict:
                 )
             conversions = []
             if args.convert:
-                jobs = [pool.submit(run_task, convert_one, r, args.root, args.repo_prefix) for r in records]
+                jobs = [submit(convert_one, r, args.root, args.repo_prefix) for r in records]
                 conversions = [job.result() for job in jobs]
     except KeyboardInterrupt:
         for cfg in configs:
-            kept = sum(a["success"] or cfg.keep_failures for a in _attempts(cfg.root))
+            kept = _episodes_kept(cfg, _attempts(cfg.root))
             print(f"[study] interrupted: {cfg.root} keeps {kept} episodes; rerun the command to go on", flush=True)
         raise
     wall_s = time.perf_counter() - t0

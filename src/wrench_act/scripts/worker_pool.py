@@ -9,7 +9,7 @@ saved) undisturbed by a second signal. The parent re-raises once every worker ha
 import multiprocessing
 import signal
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from typing import Any
 
@@ -27,8 +27,8 @@ def _init_worker() -> None:
     signal.signal(signal.SIGTERM, _stop_task)
 
 
-def run_task(fn: Callable[..., Any], *args: Any) -> Any:
-    """Run `fn(*args)` in a worker as a stoppable task (submit this, with `fn` and its arguments)."""
+def _run_task(fn: Callable[..., Any], *args: Any) -> Any:
+    """In a worker: `fn(*args)` as a task that the parent's SIGTERM stops."""
     global _busy
     _busy = True
     try:
@@ -38,13 +38,18 @@ def run_task(fn: Callable[..., Any], *args: Any) -> Any:
 
 
 @contextmanager
-def worker_pool(max_workers: int) -> Iterator[ProcessPoolExecutor]:
-    """Spawned workers (each builds its own MuJoCo model and renderer context); submit `run_task, fn, *args`."""
+def worker_pool(max_workers: int) -> Iterator[Callable[..., Future]]:
+    """Spawned workers (each builds its own MuJoCo model and renderer context); yields `submit(fn, *args)`, which
+    runs `fn(*args)` in a worker as a stoppable task and returns its future."""
     pool = ProcessPoolExecutor(
         max_workers=max_workers, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker
     )
+
+    def submit(fn: Callable[..., Any], *args: Any) -> Future:
+        return pool.submit(_run_task, fn, *args)
+
     try:
-        yield pool
+        yield submit
     except KeyboardInterrupt:
         for child in multiprocessing.active_children():
             child.terminate()
