@@ -1,17 +1,23 @@
-"""`wrench-act-demo`: the main job on the twin, from nothing to an evaluated wrench policy.
+"""`wrench-act-demo`: the main job on the twin, from nothing to an evaluated policy of one task.
 
-1. generate scripted bilateral demonstrations (`wrench-act-generate`, one shard per core, merged),
+Every stage's settings come from the task's learning recipe (`configs/learning_recipes.json`,
+`wrench_act.learning_recipe`); an argument given on the command line replaces the recipe's value.
+`--policy-style bilateral` (default) trains the bilateral wrench policy (BW) on wrench actions,
+`--policy-style vr` the VR pose policy (VP) on pose actions, with the same recipe.
+
+1. generate scripted demonstrations (`wrench-act-generate`, one shard per core, merged),
 2. pretrain the camera backbone on them to locate the task's objects (`wrench-act-pretrain-backbone`),
 3. train `wrench_act` with stock `lerobot-train`, its backbone starting from step 2,
 4. evaluate it with stock `lerobot-eval` on `wrench_act_sim` at 50 Hz,
 5. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
-   everything is, and write `report.md`.
+   everything is, and write `report.md` and `result.json` (with `--results-dir`, also `<task>.json` there).
 
-The defaults finish within about 40 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
+A recipe finishes within about 45 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
 `--train-steps`, `--device cuda`, ...), not code changes.
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -19,12 +25,20 @@ import sys
 import time
 from pathlib import Path
 
-from wrench_act.package_files import packaged_config
+from wrench_act.features import action_names
+from wrench_act.learning_recipe import LearningRecipe, differences_from_default, recipe_for
 from wrench_act.scripts.cli_args import InputError, run
 from wrench_act.scripts.generate import SHARD_SEED_STRIDE, GenerateConfig, generate, generate_sharded
 from wrench_act.stats import wilson_interval
 
 BIN = Path(sys.executable).parent
+# --policy-style: the demonstrations' interface and the policy's action space, and the study's name for it.
+POLICY_STYLES = {"bilateral": ("wrench", "BW"), "vr": ("pose", "VP")}
+# Recipe fields that a command-line argument of the same name (with dashes) overrides.
+RECIPE_ARGUMENTS = (
+    "episodes", "pretrain_steps", "pretrain_camera", "camera_height", "camera_width", "train_steps", "batch_size",
+    "n_action_steps", "eval_episodes",
+)  # fmt: skip
 
 
 def _run(cmd: list[str], log_path: Path) -> None:
@@ -71,11 +85,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--output-dir",
         type=output_dir("dataset"),
-        default=Path("outputs/demo"),
-        help="new, empty, or an earlier demo's folder (its dataset is resumed)",
+        default=None,
+        help="new, empty, or an earlier demo's folder (its dataset is resumed); default outputs/demo/<task>_<BW|VP>",
     )
     p.add_argument("--task", default="peg_insertion", choices=sorted(OPERATORS))
-    p.add_argument("--episodes", type=positive_int, default=200, help="scripted demonstrations to generate")
+    p.add_argument(
+        "--policy-style",
+        default="bilateral",
+        choices=sorted(POLICY_STYLES),
+        help="bilateral: bilateral demonstrations, wrench actions (BW); vr: VR demonstrations, pose actions (VP)",
+    )
+    p.add_argument("--results-dir", type=Path, default=None, help="also record the result in <dir>/<task>.json")
+    recipe = "(default: the task's recipe)"
+    p.add_argument("--episodes", type=positive_int, help=f"scripted demonstrations to generate {recipe}")
     p.add_argument("--seed", type=non_negative_int, default=0, help="demonstration scenes start from this seed")
     p.add_argument(
         "--gen-jobs",
@@ -86,41 +108,37 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--pretrain-steps",
         type=non_negative_int,
-        default=400,
-        help="backbone pretraining steps on the demonstrations (0: start from a random backbone)",
+        help=f"backbone pretraining steps on the demonstrations, 0: a random backbone {recipe}",
     )
-    p.add_argument(
-        "--pretrain-camera", default="wrist", choices=CAMERA_NAMES, help="the camera whose frames pretrain the backbone"
-    )
-    p.add_argument("--camera-height", type=positive_int, default=96)
-    p.add_argument("--camera-width", type=positive_int, default=128)
-    p.add_argument(
-        "--train-config",
-        type=existing_file,
-        default=packaged_config("train_wrench_act_cpu.json"),
-        help="a lerobot-train config (default: the packaged CPU recipe, configs/train_wrench_act_cpu.json)",
-    )
-    p.add_argument("--train-steps", type=positive_int, default=1600)
-    p.add_argument("--batch-size", type=positive_int, default=8)
+    p.add_argument("--pretrain-camera", choices=CAMERA_NAMES, help=f"the camera that pretrains the backbone {recipe}")
+    p.add_argument("--camera-height", type=positive_int, help=recipe)
+    p.add_argument("--camera-width", type=positive_int, help=recipe)
+    p.add_argument("--train-config", type=existing_file, help=f"a lerobot-train config {recipe}")
+    p.add_argument("--train-steps", type=positive_int, help=recipe)
+    p.add_argument("--batch-size", type=positive_int, help=recipe)
     p.add_argument("--device", default="auto", choices=("auto", "cpu", "cuda", "mps"), help="auto: cuda if present")
-    p.add_argument("--eval-episodes", type=positive_int, default=20)
+    p.add_argument("--eval-episodes", type=positive_int, help=recipe)
     p.add_argument(
         "--eval-seed", type=non_negative_int, default=100_000, help="evaluation scenes never seen in training"
     )
     p.add_argument(
         "--n-action-steps",
         type=positive_int,
-        default=10,
-        help="actions executed per inference at eval (1 = re-infer every 20 ms step as in the paper)",
+        help=f"actions executed per inference at eval, 1 = re-infer every 20 ms step as in the paper {recipe}",
     )
     args = p.parse_args(argv)
+    args.recipe = _resolve_recipe(args)
+    if args.train_config is None:
+        args.train_config = args.recipe.train_config_path()
+    if args.output_dir is None:
+        args.output_dir = Path("outputs/demo") / f"{args.task}_{POLICY_STYLES[args.policy_style][1]}"
     if args.seed + args.gen_jobs * SHARD_SEED_STRIDE > args.eval_seed:
         p.error(
             f"argument --eval-seed: {args.eval_seed} is within the demonstration seeds "
             f"({args.seed} to {args.seed + args.gen_jobs * SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
         )
     policy = json.loads(args.train_config.read_text()).get("policy", {})
-    chunk_size = policy.get("chunk_size", 100)
+    chunk_size = int(args.recipe.train_overrides.get("policy.chunk_size", policy.get("chunk_size", 100)))
     cameras = policy.get("camera_names", list(CAMERA_NAMES))
     if args.pretrain_steps and args.pretrain_camera not in cameras:
         p.error(
@@ -130,6 +148,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if args.n_action_steps > chunk_size:
         p.error(f"argument --n-action-steps: {args.n_action_steps} exceeds the policy's chunk_size ({chunk_size})")
     return args
+
+
+def _resolve_recipe(args: argparse.Namespace) -> LearningRecipe:
+    """The task's recipe with every stage argument given on the command line in place of its value; the
+    resolved values are also set on `args`."""
+    given = {name: getattr(args, name) for name in RECIPE_ARGUMENTS if getattr(args, name) is not None}
+    recipe = dataclasses.replace(recipe_for(args.task), **given)
+    for name in RECIPE_ARGUMENTS:
+        setattr(args, name, getattr(recipe, name))
+    return recipe
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -146,11 +174,12 @@ def demo(args: argparse.Namespace) -> None:
     eval_dir = out / "eval"
     episode_log = eval_dir / "episodes.jsonl"
     timings: dict[str, float] = {}
-    repo_id = f"local/{args.task}_bilateral_wrench"
+    action_space, policy_name = POLICY_STYLES[args.policy_style]
+    repo_id = f"local/{args.task}_{args.policy_style}_{action_space}"
 
     t = time.perf_counter()
     print(
-        f"[1/4] generating {args.episodes} scripted bilateral demonstrations of {args.task}, "
+        f"[1/4] generating {args.episodes} scripted {args.policy_style} demonstrations of {args.task}, "
         f"{args.gen_jobs} at a time ...",
         flush=True,
     )
@@ -158,6 +187,7 @@ def demo(args: argparse.Namespace) -> None:
         repo_id=repo_id,
         root=dataset_root,
         task=args.task,
+        style=args.policy_style,
         num_episodes=args.episodes,
         seed=args.seed,
         camera_height=args.camera_height,
@@ -206,7 +236,11 @@ def demo(args: argparse.Namespace) -> None:
         _refuse_other_steps(f"{train_dir} holds a policy trained", trained_steps, args.train_steps)
         print(f"[3/4] reusing the policy trained for {trained_steps} steps at {checkpoint}", flush=True)
     else:
-        print(f"[3/4] training wrench_act for {args.train_steps} steps on {device} (lerobot-train) ...", flush=True)
+        print(
+            f"[3/4] training {policy_name} (wrench_act, {action_space} actions) for {args.train_steps} steps on "
+            f"{device} (lerobot-train) ...",
+            flush=True,
+        )
         _run(
             [
                 str(BIN / "lerobot-train"),
@@ -218,6 +252,8 @@ def demo(args: argparse.Namespace) -> None:
                 f"--batch_size={args.batch_size}",
                 f"--policy.device={device}",
                 f"--output_dir={train_dir}",
+                f"--policy.action_names={json.dumps(list(action_names(action_space)))}",
+                *args.recipe.train_arguments(),
                 *([f"--policy.pretrained_backbone_weights_path={backbone}"] if args.pretrain_steps else []),
             ],
             out / "train.log",
@@ -236,6 +272,7 @@ def demo(args: argparse.Namespace) -> None:
             f"--policy.n_action_steps={args.n_action_steps}",
             "--env.type=wrench_act_sim",
             f"--env.task={args.task}",
+            f"--env.action_space={action_space}",
             f"--env.camera_height={args.camera_height}",
             f"--env.camera_width={args.camera_width}",
             f"--env.episode_log={episode_log}",
@@ -247,48 +284,121 @@ def demo(args: argparse.Namespace) -> None:
         out / "eval.log",
     )
     timings["eval_s"] = time.perf_counter() - t
-    report = summarize(out, dataset_root, checkpoint, eval_dir, episode_log, timings, args)
+    result = measured_result(out, episode_log, timings, args)
+    report = summarize(result, out, dataset_root, checkpoint, eval_dir, episode_log, args)
+    (out / "result.json").write_text(json.dumps(result, indent=1) + "\n")
+    if args.results_dir is not None:
+        record_result(result, args.results_dir / f"{args.task}.json")
+        report += f"result recorded in {args.results_dir / f'{args.task}.json'}\n"
     print(report)
 
 
-def _pretrain_summary(out: Path) -> str:
-    """The held-out localisation error of the pretrained backbone, from its report."""
+def _backbone_report(out: Path) -> dict:
+    """The pretrained backbone's report (held-out localisation error, mm), or {} without one."""
     reports = sorted((out / "backbone").glob("*.json"))
-    if not reports:
-        return "no report"
-    errors = json.loads(reports[0].read_text()).get("heldout_rms_error_mm", {})
-    return "held-out RMS error " + ", ".join(f"{k.rsplit('.', 1)[-1]} {v:.1f} mm" for k, v in errors.items())
+    return json.loads(reports[0].read_text()) if reports else {}
+
+
+def measured_result(out: Path, episode_log: Path, timings: dict[str, float], args: argparse.Namespace) -> dict:
+    """What this run measured and how: recipe, seeds, wall times, success with its 95 % Wilson interval, the
+    median per-episode 99th-percentile contact force [N], per-episode outcomes, commit and versions."""
+    import numpy as np
+
+    from wrench_act.provenance import provenance
+
+    episodes = [json.loads(line) for line in episode_log.read_text().splitlines() if line.strip()]
+    n = len(episodes)
+    successes = sum(bool(e["success"]) for e in episodes)
+    lo, hi = wilson_interval(successes, n)
+    shards = [args.seed + k * SHARD_SEED_STRIDE for k in range(args.gen_jobs)]
+    backbone = _backbone_report(out)
+    action_space, policy_name = POLICY_STYLES[args.policy_style]
+    return {
+        "task": args.task,
+        "policy": policy_name,
+        "policy_style": args.policy_style,
+        "action_space": action_space,
+        "recipe": dataclasses.asdict(args.recipe),
+        "recipe_differences_from_default": differences_from_default(args.task),
+        "train_config": args.train_config.name,
+        "seeds": {
+            "demonstrations_first_seed_of_each_shard": shards,
+            "demonstration_attempts": _attempted_seeds(out),
+            "evaluation": [args.eval_seed, args.eval_seed + n - 1],
+        },
+        "backbone": {
+            k: backbone[k] for k in ("config", "heldout_rms_error_mm", "train_wall_s") if k in backbone
+        },
+        "wall_s": {k.removesuffix("_s"): round(v, 1) for k, v in timings.items()},
+        "wall_total_min": round(sum(timings.values()) / 60, 1),
+        "eval": {
+            "runner": "stock lerobot-eval on wrench_act_sim, 50 Hz",
+            "n_action_steps": args.n_action_steps,
+            "episodes": n,
+            "successes": successes,
+            "success_rate": round(successes / n, 4),
+            "wilson95": [round(lo, 4), round(hi, 4)],
+            "median_p99_force_n": round(float(np.median([e["p99_force_n"] for e in episodes])), 2),
+            "episodes_detail": [
+                {"seed": e["seed"], "success": bool(e["success"]), "p99_force_n": round(e["p99_force_n"], 2)}
+                for e in episodes
+            ],
+        },
+        **provenance(),
+    }
+
+
+def _attempted_seeds(out: Path) -> list[list[int]]:
+    """[first, last] scene seed that each demonstration shard attempted (failed attempts included)."""
+    shards_file = out / "dataset" / "meta" / "wrench_act_shards.json"
+    if not shards_file.exists():
+        progress = out / "dataset" / "meta" / "wrench_act_generation.json"
+        shards = [json.loads(progress.read_text())] if progress.exists() else []
+    else:
+        shards = json.loads(shards_file.read_text())
+    return [
+        [min(a["seed"] for a in s["attempts"]), max(a["seed"] for a in s["attempts"])] for s in shards if s["attempts"]
+    ]
+
+
+def record_result(result: dict, path: Path) -> None:
+    """Put `result` into the task's results file under its policy's name (BW, VP), keeping the others."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    recorded = json.loads(path.read_text()) if path.exists() else {"task": result["task"], "policies": {}}
+    recorded["policies"][result["policy"]] = result
+    path.write_text(json.dumps(recorded, indent=1) + "\n")
 
 
 def summarize(
+    result: dict,
     out: Path,
     dataset_root: Path,
     checkpoint: Path,
     eval_dir: Path,
     episode_log: Path,
-    timings: dict[str, float],
     args: argparse.Namespace,
 ) -> str:
-    """Success rate with its 95 % Wilson interval and the median p99 contact force; also written to report.md."""
-    import numpy as np
-
-    episodes = [json.loads(line) for line in episode_log.read_text().splitlines() if line.strip()]
-    n = len(episodes)
-    successes = sum(e["success"] for e in episodes)
-    lo, hi = wilson_interval(successes, n)
-    p99 = np.median([e["p99_force_n"] for e in episodes])
+    """The result in a few lines, also written to report.md."""
+    ev = result["eval"]
+    n, successes = ev["episodes"], ev["successes"]
+    lo, hi = ev["wilson95"]
+    wall = result["wall_s"]
+    errors = result["backbone"].get("heldout_rms_error_mm", {})
+    backbone_error = ", ".join(f"{k} {v:.1f} mm" for k, v in errors.items()) or "no report"
     videos = sorted(str(p) for p in (eval_dir / "videos").rglob("*.mp4"))
     lines = [
-        f"# wrench-act demo: {args.task}",
+        f"# wrench-act demo: {args.task}, {result['policy']} ({args.policy_style} demonstrations, "
+        f"{result['action_space']} actions)",
         "",
         f"- success rate: {successes}/{n} = {100 * successes / n:.0f} % "
         f"(95 % Wilson CI {100 * lo:.0f}-{100 * hi:.0f} %)",
-        f"- median 99th-percentile TCP contact force: {p99:.1f} N",
-        f"- demonstrations: {args.episodes} scripted bilateral episodes from seed {args.seed} "
+        f"- median 99th-percentile TCP contact force: {ev['median_p99_force_n']:.1f} N",
+        f"- demonstrations: {args.episodes} scripted {args.policy_style} episodes from seed {args.seed} "
         f"({args.gen_jobs} shards, shard k from seed + k * {SHARD_SEED_STRIDE}), {dataset_root}",
         "- backbone: "
         + (
-            f"pretrained {args.pretrain_steps} steps on {args.pretrain_camera} frames, {_pretrain_summary(out)}"
+            f"pretrained {args.pretrain_steps} steps on {args.pretrain_camera} frames, held-out RMS error "
+            f"{backbone_error}"
             if args.pretrain_steps
             else "random initialisation"
         ),
@@ -297,13 +407,12 @@ def summarize(
         f"seeds from {args.eval_seed}; {eval_dir / 'eval_info.json'}",
         f"- per-episode contact forces: {episode_log}",
         f"- videos: {videos[0] if videos else 'none'}{f' (+{len(videos) - 1} more)' if len(videos) > 1 else ''}",
-        f"- wall time: generate {timings['generate_s']:.0f} s, pretrain {timings['pretrain_s']:.0f} s, "
-        f"train {timings['train_s']:.0f} s, eval {timings['eval_s']:.0f} s, "
-        f"total {sum(timings.values()) / 60:.1f} min",
+        f"- wall time: generate {wall['generate']:.0f} s, pretrain {wall['pretrain']:.0f} s, "
+        f"train {wall['train']:.0f} s, eval {wall['eval']:.0f} s, total {result['wall_total_min']:.1f} min",
     ]
     report = "\n".join(lines) + "\n"
     (out / "report.md").write_text(report)
-    return report + f"\nreport: {out / 'report.md'}"
+    return report + f"\nreport: {out / 'report.md'}, result: {out / 'result.json'}\n"
 
 
 if __name__ == "__main__":

@@ -1,0 +1,61 @@
+"""Where a measurement came from: the code's commit, the packages' versions, the machine and the command line."""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+
+def git_commit(directory: Path | None = None) -> str:
+    """The checked-out commit of the git checkout holding `directory` (default: the working directory), with
+    `-dirty` when tracked files differ from it; "unknown" outside a checkout (an installed wheel)."""
+    cwd = str(directory or Path.cwd())
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=cwd,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return commit + ("-dirty" if dirty else "")
+
+
+def _version(distribution: str) -> str:
+    try:
+        return metadata.version(distribution)
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def provenance(directory: Path | None = None) -> dict[str, object]:
+    """Commit, versions of wrench_act, LeRobot, torch and MuJoCo, the machine and the command line."""
+    return {
+        "commit": git_commit(directory),
+        "command": [Path(sys.argv[0]).name, *sys.argv[1:]],
+        "versions": {
+            name: _version(dist)
+            for name, dist in (
+                ("wrench_act", "lerobot_robot_wrench_act"),
+                ("lerobot", "lerobot"),
+                ("torch", "torch"),
+                ("mujoco", "mujoco"),
+            )
+        },
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.machine(),
+            "cpu_count": os.cpu_count(),
+            "python": platform.python_version(),
+        },
+    }
