@@ -11,7 +11,12 @@ from safetensors.torch import load_file
 
 from tests.cli import generate_dataset, run_cli
 from wrench_act.features import STATE_NAMES
-from wrench_act.policies.wrench_act.backbone_pretraining import relative_object_positions
+from wrench_act.policies.wrench_act.backbone_pretraining import (
+    BackbonePretrainingConfig,
+    LocalisationFrames,
+    pretrain_backbone,
+    relative_object_positions,
+)
 
 H, W = 32, 48
 
@@ -29,6 +34,32 @@ def test_targets_are_object_positions_relative_to_the_tcp_in_metres() -> None:
     )
 
 
+def _frames(episodes: int = 4, per_episode: int = 6) -> LocalisationFrames:
+    generator = torch.Generator().manual_seed(0)
+    images = torch.randint(0, 256, (episodes * per_episode, 3, H, W), dtype=torch.uint8, generator=generator)
+    targets = np.random.default_rng(0).normal(scale=0.01, size=(len(images), 3)).astype(np.float32)
+    return LocalisationFrames(images, targets, np.repeat(np.arange(episodes), per_episode), ["x", "y", "z"])
+
+
+def test_pretraining_with_the_same_seed_gives_the_same_weights_whatever_the_callers_thread_count() -> None:
+    frames = _frames()
+    cfg = BackbonePretrainingConfig(steps=3, batch_size=4, seed=7, torch_threads=2)
+    threads = torch.get_num_threads()
+    first, _ = pretrain_backbone(frames, cfg)
+    try:
+        torch.set_num_threads(1)  # another caller's setting: a different order of float sums, unless pinned
+        second, _ = pretrain_backbone(frames, cfg)
+        assert torch.get_num_threads() == 1, "the caller's thread count is restored"
+    finally:
+        torch.set_num_threads(threads)
+    other_seed, _ = pretrain_backbone(frames, BackbonePretrainingConfig(steps=3, batch_size=4, seed=8))
+
+    assert first.keys() == second.keys()
+    for name in first:
+        assert torch.equal(first[name], second[name]), name
+    assert not all(torch.equal(first[n], other_seed[n]) for n in first), "the seed must matter"
+
+
 def _generate(root: Path, *extra: str) -> None:
     generate_dataset(root, "local/bb", 2, 3, H, W, *extra)
 
@@ -38,7 +69,7 @@ def test_pretrained_trunk_is_the_backbone_act_starts_from(tmp_path: Path) -> Non
     from wrench_act.policies.wrench_act.configuration_wrench_act import WrenchACTConfig, make_wrench_act_features
     from wrench_act.policies.wrench_act.modeling_wrench_act import WrenchACTPolicy
 
-    _generate(tmp_path / "ds", "--oracle-state")
+    _generate(tmp_path / "ds", "--object-labels")
     weights = tmp_path / "bb" / "wrist.safetensors"
     proc = run_cli(
         "wrench-act-pretrain-backbone",
@@ -80,7 +111,7 @@ def test_pretrained_trunk_is_the_backbone_act_starts_from(tmp_path: Path) -> Non
 
 
 @pytest.mark.slow
-def test_dataset_without_oracle_state_is_refused_in_one_line(tmp_path: Path) -> None:
+def test_dataset_without_object_labels_is_refused_in_one_line(tmp_path: Path) -> None:
     _generate(tmp_path / "ds")
     proc = run_cli(
         "wrench-act-pretrain-backbone",
@@ -90,5 +121,5 @@ def test_dataset_without_oracle_state_is_refused_in_one_line(tmp_path: Path) -> 
         "--steps=1",
     )
     assert proc.returncode == 2, proc.stdout[-3000:]
-    assert "Traceback" not in proc.stdout and "--oracle-state" in proc.stdout.splitlines()[-1]
+    assert "Traceback" not in proc.stdout and "--object-labels" in proc.stdout.splitlines()[-1]
     assert not (tmp_path / "bb.safetensors").exists()

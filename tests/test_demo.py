@@ -43,8 +43,64 @@ def test_demo_trains_evaluates_and_reports_and_never_reuses_a_policy_of_other_st
     train_cfg = json.loads((checkpoint / "train_config.json").read_text())
     assert train_cfg["policy"]["pretrained_backbone_weights_path"] == str(out / "backbone" / "wrist.safetensors")
     assert "observation.environment_state" not in train_cfg["policy"]["input_features"]
+    # What was measured, and how, in one file: the recipe, the seeds, the outcome and where the code came from.
+    result = json.loads((out / "result.json").read_text())
+    assert (result["task"], result["policy"], result["action_space"]) == ("peg_insertion", "BW", "wrench")
+    assert result["seeds"]["evaluation"] == [100_000, 100_000]
+    assert result["seeds"]["demonstration_attempts"] == [[0, 0], [10_000, 10_000]]
+    assert result["eval"]["episodes"] == 1 and 0.0 <= result["eval"]["wilson95"][0] <= result["eval"]["wilson95"][1]
+    assert result["recipe"]["train_steps"] == 2 and result["versions"]["lerobot"] == "0.6.1"
+    assert result["commit"] and result["backbone"]["start"] == "own"
 
     # Asking for more training in the same folder must not evaluate the 2-step policy under a 3-step label.
     again = run_cli("wrench-act-demo", f"--output-dir={out}", "--train-steps=3", *SMALL)
     assert again.returncode != 0
     assert "holds a policy trained for 2 steps, not the 3 asked for" in again.stdout
+
+
+def _tiny_recipes(path: Path) -> Path:
+    """The packaged recipes at test scale, every task starting from a shared backbone of two small datasets."""
+    from wrench_act.package_files import packaged_config
+
+    recipes = json.loads(packaged_config("learning_recipes.json").read_text())
+    recipes["default"].update(
+        backbone="shared", episodes=2, camera_height=32, camera_width=48, train_steps=2, batch_size=2, eval_episodes=1
+    )
+    recipes["shared_backbone"].update(
+        tasks=["peg_insertion"], episodes=2, camera_height=32, camera_width=48,
+        pretraining={**recipes["shared_backbone"]["pretraining"], "steps": 2, "batch_size": 4, "frame_stride": 10},
+    )  # fmt: skip
+    path.write_text(json.dumps(recipes))
+    return path
+
+
+def test_vr_style_trains_a_pose_policy_and_both_styles_share_the_machine_s_backbone(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from wrench_act.features import POSE_ACTION_NAMES
+
+    monkeypatch.setenv("WRENCH_ACT_CACHE", str(tmp_path / "cache"))
+    recipes = _tiny_recipes(tmp_path / "recipes.json")
+    results = tmp_path / "results"
+    common = [f"--recipes={recipes}", f"--results-dir={results}", "--task=peg_insertion"]
+
+    vp = run_cli("wrench-act-demo", f"--output-dir={tmp_path / 'vp'}", "--policy-style=vr", *common)
+    assert vp.returncode == 0, vp.stdout[-3000:]
+    assert "building (once per machine) the shared backbone" in vp.stdout
+    bw = run_cli("wrench-act-demo", f"--output-dir={tmp_path / 'bw'}", *common)
+    assert bw.returncode == 0, bw.stdout[-3000:]
+    assert "reusing the shared backbone" in bw.stdout
+
+    recorded = json.loads((results / "peg_insertion.json").read_text())["policies"]
+    assert sorted(recorded) == ["BW", "VP"]
+    assert recorded["VP"]["action_space"] == "pose" and recorded["BW"]["action_space"] == "wrench"
+    assert recorded["VP"]["backbone"]["built_this_run"] and not recorded["BW"]["backbone"]["built_this_run"]
+    assert recorded["VP"]["backbone"]["path"] == recorded["BW"]["backbone"]["path"]
+    assert recorded["VP"]["recipe"] == recorded["BW"]["recipe"], "one recipe for both policies of a task"
+    checkpoint = tmp_path / "vp" / "train" / "checkpoints" / "last" / "pretrained_model"
+    vp_cfg = json.loads((checkpoint / "train_config.json").read_text())
+    assert vp_cfg["policy"]["action_names"] == list(POSE_ACTION_NAMES)
+    assert vp_cfg["policy"]["pretrained_backbone_weights_path"] == recorded["VP"]["backbone"]["path"]
+    info = json.loads((tmp_path / "vp" / "dataset" / "meta" / "info.json").read_text())
+    assert info["features"]["action"]["names"] == list(POSE_ACTION_NAMES)
+    assert "twin.object_positions" not in info["features"], "a shared backbone needs no labels in the run's data"

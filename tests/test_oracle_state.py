@@ -1,5 +1,7 @@
-"""Oracle perception, an option for experiments and never a default: `observation.environment_state` holds the
-task's object positions from the simulator, in the generated dataset and in the env, and nothing else changes."""
+"""The twin's object positions in a dataset. As labels (`--object-labels`) they sit outside the observation
+namespace, so any LeRobot policy trained on the dataset runs in the env's default and on a robot. As oracle
+perception (`--oracle-state`, an option for experiments, never a default) `observation.environment_state` holds
+them, in the generated dataset and in the env, and nothing else changes."""
 
 import json
 from pathlib import Path
@@ -9,9 +11,9 @@ import pandas as pd
 import pytest
 from lerobot.utils.constants import OBS_ENV_STATE
 
-from tests.cli import generate_dataset
+from tests.cli import generate_dataset, run_cli
 from wrench_act.envs import WrenchActSimEnvConfig
-from wrench_act.features import CAMERA_NAMES, ORACLE_STATE_FEATURE
+from wrench_act.features import CAMERA_NAMES, OBJECT_LABELS_FEATURE, ORACLE_STATE_FEATURE
 from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.twin import Ur5eTwin
 
@@ -41,6 +43,73 @@ def oracle_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("oracle") / "ds"
     _generate(root, "--oracle-state")
     return root
+
+
+@pytest.fixture(scope="module")
+def labels_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("labels") / "ds"
+    _generate(root, "--object-labels")
+    return root
+
+
+@pytest.mark.slow
+def test_object_labels_add_exactly_the_hole_position_outside_the_observations(labels_root: Path, plain_root: Path) -> None:
+    from lerobot.utils.feature_utils import dataset_to_policy_features
+
+    plain = json.loads((plain_root / "meta" / "info.json").read_text())["features"]
+    labelled = json.loads((labels_root / "meta" / "info.json").read_text())["features"]
+
+    assert set(labelled) - set(plain) == {OBJECT_LABELS_FEATURE}
+    assert {k: v for k, v in labelled.items() if k != OBJECT_LABELS_FEATURE} == plain
+    assert labelled[OBJECT_LABELS_FEATURE]["names"] == ["hole_top.x", "hole_top.y", "hole_top.z"]
+    assert dataset_to_policy_features(labelled) == dataset_to_policy_features(plain), "no policy input changes"
+    frames = pd.concat(pd.read_parquet(p) for p in sorted((labels_root / "data").rglob("*.parquet")))
+    values = np.stack(frames[OBJECT_LABELS_FEATURE].to_numpy())
+    np.testing.assert_allclose(values, np.broadcast_to(_hole_for_scene(SEED), values.shape), atol=1e-6)
+
+
+@pytest.mark.slow
+def test_stock_act_trained_on_a_labelled_dataset_runs_in_the_env_with_its_default_observations(
+    labels_root: Path, tmp_path: Path
+) -> None:
+    """A new user's first try: LeRobot's own `act` on the main job's kind of dataset, then stock lerobot-eval on
+    wrench_act_sim without the oracle option (the labels must not have become a policy input)."""
+    train = run_cli(
+        "lerobot-train",
+        "--policy.type=act",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--policy.pretrained_backbone_weights=null",  # offline: no ImageNet download
+        "--dataset.repo_id=local/oracle_test",
+        f"--dataset.root={labels_root}",
+        "--dataset.video_backend=pyav",
+        "--steps=2",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_freq=2",
+        f"--output_dir={tmp_path / 'train'}",
+    )
+    assert train.returncode == 0, train.stdout[-3000:]
+    checkpoint = tmp_path / "train" / "checkpoints" / "last" / "pretrained_model"
+    inputs = json.loads((checkpoint / "config.json").read_text())["input_features"]
+    assert sorted(inputs) == sorted(["observation.state"] + [f"observation.images.{c}" for c in CAMERA_NAMES])
+
+    log = tmp_path / "episodes.jsonl"
+    evaluation = run_cli(
+        "lerobot-eval",
+        f"--policy.path={checkpoint}",
+        "--env.type=wrench_act_sim",
+        f"--env.camera_height={H}",
+        f"--env.camera_width={W}",
+        "--env.episode_length=20",
+        f"--env.episode_log={log}",
+        "--eval.n_episodes=1",
+        "--eval.batch_size=1",
+        f"--output_dir={tmp_path / 'eval'}",
+    )
+    assert evaluation.returncode == 0, evaluation.stdout[-3000:]
+    assert "KeyError" not in evaluation.stdout
+    assert len(log.read_text().splitlines()) == 1
 
 
 @pytest.mark.slow

@@ -13,6 +13,10 @@ CAMERA_NAMES = ("top", "side", "wrist")
 # Oracle perception (twin only, never a default input): the task's object positions (m, base frame) from the
 # simulator, under LeRobot's environment-state key; names from `Task.oracle_state_names()`.
 ORACLE_STATE_FEATURE = "observation.environment_state"
+# The same object positions as labels (twin only), outside LeRobot's `observation.*` and `action*` namespaces, so
+# that no LeRobot policy takes them as an input (`dataset_to_policy_features` skips such keys): they train the
+# camera backbone to locate the task's objects (`wrench-act-generate --object-labels`).
+OBJECT_LABELS_FEATURE = "twin.object_positions"
 
 
 def state_features() -> dict[str, type]:

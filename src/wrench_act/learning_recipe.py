@@ -1,7 +1,7 @@
 """Each task's CPU learning recipe: the settings of every stage of `wrench-act-demo`, as data.
 
 The recipes live in the packaged `configs/learning_recipes.json`: a `default` recipe and, per task, only the
-fields in which that task differs. One recipe per task is shared by all of that task's policies (bilateral
+fields in which that task differs, and the spec of the backbone that all tasks share (`shared_backbone`). One recipe per task is shared by all of that task's policies (bilateral
 wrench, VR pose, and the converted datasets' policies), so that they differ in action space and interface
 only, never in tuning effort. `train_config` names a packaged stock `lerobot-train` config, and
 `train_overrides` are extra `lerobot-train` arguments (`{"policy.chunk_size": 50}` becomes
@@ -16,8 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wrench_act.package_files import packaged_config
+from wrench_act.policies.wrench_act.shared_backbone import SharedBackboneSpec
 
 RECIPES_FILE = "learning_recipes.json"
+BACKBONE_STARTS = ("shared", "own")
 
 
 @dataclass(frozen=True)
@@ -28,8 +30,10 @@ class LearningRecipe:
         train_config: A packaged `lerobot-train` config file name.
         train_overrides: Extra `lerobot-train` arguments, name (without `--`) to value.
         episodes: Scripted demonstrations to generate.
-        pretrain_steps: Backbone pretraining steps (0: the backbone starts at random).
-        pretrain_camera: The camera whose frames pretrain the backbone.
+        backbone: Where the camera backbone starts: "shared" (the machine's backbone pretrained on every
+            task, `shared_backbone`) or "own" (pretrained on this run's demonstrations).
+        pretrain_steps: Pretraining steps of an "own" backbone (0: it starts at random).
+        pretrain_camera: The camera whose frames pretrain an "own" backbone.
         camera_height: Image height of every camera [pixels].
         camera_width: Image width of every camera [pixels].
         train_steps: `lerobot-train` optimiser steps.
@@ -41,6 +45,7 @@ class LearningRecipe:
     train_config: str = "train_wrench_act_cpu.json"
     train_overrides: dict[str, object] = field(default_factory=dict)
     episodes: int = 200
+    backbone: str = "own"
     pretrain_steps: int = 400
     pretrain_camera: str = "wrist"
     camera_height: int = 96
@@ -49,6 +54,10 @@ class LearningRecipe:
     batch_size: int = 8
     n_action_steps: int = 10
     eval_episodes: int = 50
+
+    def __post_init__(self) -> None:
+        if self.backbone not in BACKBONE_STARTS:
+            raise ValueError(f"recipe backbone must be one of {list(BACKBONE_STARTS)}; got {self.backbone!r}")
 
     def train_config_path(self) -> Path:
         return packaged_config(self.train_config)
@@ -70,9 +79,14 @@ def _recipe(fields: dict, where: str) -> LearningRecipe:
 
 
 def _read(path: Path | None) -> tuple[dict, dict[str, dict]]:
-    path = path or packaged_config(RECIPES_FILE)
-    data = json.loads(path.read_text())
+    data = json.loads((path or packaged_config(RECIPES_FILE)).read_text())
     return data["default"], data["tasks"]
+
+
+def shared_backbone_spec(path: Path | None = None) -> SharedBackboneSpec:
+    """The spec of the backbone every task's "shared" recipe starts from."""
+    data = json.loads((path or packaged_config(RECIPES_FILE)).read_text())
+    return SharedBackboneSpec.from_dict(data["shared_backbone"])
 
 
 def default_recipe(path: Path | None = None) -> LearningRecipe:

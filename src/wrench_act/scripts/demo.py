@@ -6,7 +6,9 @@ Every stage's settings come from the task's learning recipe (`configs/learning_r
 `--policy-style vr` the VR pose policy (VP) on pose actions, with the same recipe.
 
 1. generate scripted demonstrations (`wrench-act-generate`, one shard per core, merged),
-2. pretrain the camera backbone on them to locate the task's objects (`wrench-act-pretrain-backbone`),
+2. start the camera backbone from the machine's shared backbone, pretrained once on every task's
+   demonstrations to locate their objects, or pretrain it on this run's demonstrations
+   (`wrench-act-pretrain-backbone`),
 3. train `wrench_act` with stock `lerobot-train`, its backbone starting from step 2,
 4. evaluate it with stock `lerobot-eval` on `wrench_act_sim` at 50 Hz,
 5. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
@@ -26,7 +28,13 @@ import time
 from pathlib import Path
 
 from wrench_act.features import action_names
-from wrench_act.learning_recipe import LearningRecipe, differences_from_default, recipe_for
+from wrench_act.learning_recipe import (
+    BACKBONE_STARTS,
+    LearningRecipe,
+    differences_from_default,
+    recipe_for,
+    shared_backbone_spec,
+)
 from wrench_act.scripts.cli_args import InputError, run
 from wrench_act.scripts.generate import SHARD_SEED_STRIDE, GenerateConfig, generate, generate_sharded
 from wrench_act.stats import wilson_interval
@@ -36,8 +44,8 @@ BIN = Path(sys.executable).parent
 POLICY_STYLES = {"bilateral": ("wrench", "BW"), "vr": ("pose", "VP")}
 # Recipe fields that a command-line argument of the same name (with dashes) overrides.
 RECIPE_ARGUMENTS = (
-    "episodes", "pretrain_steps", "pretrain_camera", "camera_height", "camera_width", "train_steps", "batch_size",
-    "n_action_steps", "eval_episodes",
+    "episodes", "backbone", "pretrain_steps", "pretrain_camera", "camera_height", "camera_width", "train_steps",
+    "batch_size", "n_action_steps", "eval_episodes",
 )  # fmt: skip
 
 
@@ -96,6 +104,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="bilateral: bilateral demonstrations, wrench actions (BW); vr: VR demonstrations, pose actions (VP)",
     )
     p.add_argument("--results-dir", type=Path, default=None, help="also record the result in <dir>/<task>.json")
+    p.add_argument(
+        "--recipes",
+        type=existing_file,
+        default=None,
+        help="a learning recipes file (default: the packaged configs/learning_recipes.json)",
+    )
     recipe = "(default: the task's recipe)"
     p.add_argument("--episodes", type=positive_int, help=f"scripted demonstrations to generate {recipe}")
     p.add_argument("--seed", type=non_negative_int, default=0, help="demonstration scenes start from this seed")
@@ -106,9 +120,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help=f"demonstrations generated side by side, about one per core (shard k from seed + k * {SHARD_SEED_STRIDE})",
     )
     p.add_argument(
+        "--backbone",
+        choices=BACKBONE_STARTS,
+        help=f"shared: the machine's backbone pretrained on every task; own: pretrained on this run's demos {recipe}",
+    )
+    p.add_argument(
         "--pretrain-steps",
         type=non_negative_int,
-        help=f"backbone pretraining steps on the demonstrations, 0: a random backbone {recipe}",
+        help=f"pretraining steps of an own backbone, 0: a random backbone {recipe}",
     )
     p.add_argument("--pretrain-camera", choices=CAMERA_NAMES, help=f"the camera that pretrains the backbone {recipe}")
     p.add_argument("--camera-height", type=positive_int, help=recipe)
@@ -140,10 +159,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     policy = json.loads(args.train_config.read_text()).get("policy", {})
     chunk_size = int(args.recipe.train_overrides.get("policy.chunk_size", policy.get("chunk_size", 100)))
     cameras = policy.get("camera_names", list(CAMERA_NAMES))
-    if args.pretrain_steps and args.pretrain_camera not in cameras:
+    if args.backbone == "shared":
+        spec = shared_backbone_spec(args.recipes)
+        if (spec.camera_height, spec.camera_width) != (args.camera_height, args.camera_width):
+            p.error(
+                f"argument --backbone: the shared backbone sees {spec.camera_height} x {spec.camera_width} images, "
+                f"not {args.camera_height} x {args.camera_width}; use --backbone own"
+            )
+        args.pretrain_camera = spec.pretraining.camera
+    if args.pretrain_camera not in cameras and (args.backbone == "shared" or args.pretrain_steps):
         p.error(
             f"argument --pretrain-camera: the policy of {args.train_config} does not see {args.pretrain_camera!r} "
-            f"(its cameras: {cameras}); choose one of them or --pretrain-steps 0"
+            f"(its cameras: {cameras}); choose one of them or --backbone own --pretrain-steps 0"
         )
     if args.n_action_steps > chunk_size:
         p.error(f"argument --n-action-steps: {args.n_action_steps} exceeds the policy's chunk_size ({chunk_size})")
@@ -154,7 +181,7 @@ def _resolve_recipe(args: argparse.Namespace) -> LearningRecipe:
     """The task's recipe with every stage argument given on the command line in place of its value; the
     resolved values are also set on `args`."""
     given = {name: getattr(args, name) for name in RECIPE_ARGUMENTS if getattr(args, name) is not None}
-    recipe = dataclasses.replace(recipe_for(args.task), **given)
+    recipe = dataclasses.replace(recipe_for(args.task, args.recipes), **given)
     for name in RECIPE_ARGUMENTS:
         setattr(args, name, getattr(recipe, name))
     return recipe
@@ -192,8 +219,9 @@ def demo(args: argparse.Namespace) -> None:
         seed=args.seed,
         camera_height=args.camera_height,
         camera_width=args.camera_width,
-        # Object positions for pretraining the backbone only; the policy's inputs stay state and images.
-        oracle_state=args.pretrain_steps > 0,
+        # Object positions for pretraining the backbone, outside the observations: the policy (any LeRobot
+        # policy trained on this dataset) sees only the state and the images.
+        object_labels=args.backbone == "own" and args.pretrain_steps > 0,
     )
     if args.gen_jobs > 1:
         generate_sharded(gen, args.gen_jobs, out / "shards")
@@ -202,31 +230,7 @@ def demo(args: argparse.Namespace) -> None:
     timings["generate_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    backbone = out / "backbone" / f"{args.pretrain_camera}.safetensors"
-    if args.pretrain_steps == 0:
-        print("[2/4] no backbone pretraining (--pretrain-steps 0)", flush=True)
-    elif backbone.exists():
-        pretrained_steps = json.loads(backbone.with_suffix(".json").read_text())["config"]["steps"]
-        _refuse_other_steps(f"{backbone} was pretrained", pretrained_steps, args.pretrain_steps)
-        print(f"[2/4] reusing the backbone pretrained for {pretrained_steps} steps, {backbone}", flush=True)
-    else:
-        print(
-            f"[2/4] pretraining the backbone for {args.pretrain_steps} steps on {args.pretrain_camera} frames ...",
-            flush=True,
-        )
-        _run(
-            [
-                sys.executable,  # the very installation this command runs from
-                "-m",
-                "wrench_act.scripts.pretrain_backbone",
-                f"--repo-id={repo_id}",
-                f"--root={dataset_root}",
-                f"--output={backbone}",
-                f"--camera={args.pretrain_camera}",
-                f"--steps={args.pretrain_steps}",
-            ],
-            out / "pretrain.log",
-        )
+    backbone = _backbone_stage(args, out, repo_id, dataset_root)
     timings["pretrain_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -254,7 +258,7 @@ def demo(args: argparse.Namespace) -> None:
                 f"--output_dir={train_dir}",
                 f"--policy.action_names={json.dumps(list(action_names(action_space)))}",
                 *args.recipe.train_arguments(),
-                *([f"--policy.pretrained_backbone_weights_path={backbone}"] if args.pretrain_steps else []),
+                *([f"--policy.pretrained_backbone_weights_path={backbone}"] if backbone else []),
             ],
             out / "train.log",
         )
@@ -293,10 +297,54 @@ def demo(args: argparse.Namespace) -> None:
     print(report)
 
 
-def _backbone_report(out: Path) -> dict:
-    """The pretrained backbone's report (held-out localisation error, mm), or {} without one."""
-    reports = sorted((out / "backbone").glob("*.json"))
-    return json.loads(reports[0].read_text()) if reports else {}
+def _backbone_stage(args: argparse.Namespace, out: Path, repo_id: str, dataset_root: Path) -> Path | None:
+    """The weights the policy's backbone starts from (None: random), and `args.backbone_record` saying which."""
+    if args.backbone == "shared":
+        from wrench_act.policies.wrench_act.shared_backbone import backbone_path, ensure_shared_backbone
+
+        spec = shared_backbone_spec(args.recipes)
+        path = backbone_path(spec)
+        action = "reusing" if path.exists() else "building (once per machine)"
+        print(f"[2/4] {action} the shared backbone of all tasks, {path} ...", flush=True)
+        path, report, built = ensure_shared_backbone(spec, jobs=args.gen_jobs)
+        args.backbone_record = {"start": "shared", "path": str(path), "built_this_run": built, **_brief(report)}
+        return path
+    path = out / "backbone" / f"{args.pretrain_camera}.safetensors"
+    if args.pretrain_steps == 0:
+        print("[2/4] no backbone pretraining (--pretrain-steps 0)", flush=True)
+        args.backbone_record = {"start": "random"}
+        return None
+    if path.exists():
+        pretrained_steps = json.loads(path.with_suffix(".json").read_text())["config"]["steps"]
+        _refuse_other_steps(f"{path} was pretrained", pretrained_steps, args.pretrain_steps)
+        print(f"[2/4] reusing the backbone pretrained for {pretrained_steps} steps, {path}", flush=True)
+    else:
+        print(
+            f"[2/4] pretraining the backbone for {args.pretrain_steps} steps on {args.pretrain_camera} frames ...",
+            flush=True,
+        )
+        _run(
+            [
+                sys.executable,  # the very installation this command runs from
+                "-m",
+                "wrench_act.scripts.pretrain_backbone",
+                f"--repo-id={repo_id}",
+                f"--root={dataset_root}",
+                f"--output={path}",
+                f"--camera={args.pretrain_camera}",
+                f"--steps={args.pretrain_steps}",
+            ],
+            out / "pretrain.log",
+        )
+    report = json.loads(path.with_suffix(".json").read_text())
+    args.backbone_record = {"start": "own", "path": str(path), **_brief(report)}
+    return path
+
+
+def _brief(report: dict) -> dict:
+    """What a result keeps of a pretraining report: its config, held-out error [mm] and wall time [s]."""
+    keys = ("config", "heldout_rms_error_mm", "train_wall_s", "build_wall_s")
+    return {k: report[k] for k in keys if k in report}
 
 
 def measured_result(out: Path, episode_log: Path, timings: dict[str, float], args: argparse.Namespace) -> dict:
@@ -311,7 +359,6 @@ def measured_result(out: Path, episode_log: Path, timings: dict[str, float], arg
     successes = sum(bool(e["success"]) for e in episodes)
     lo, hi = wilson_interval(successes, n)
     shards = [args.seed + k * SHARD_SEED_STRIDE for k in range(args.gen_jobs)]
-    backbone = _backbone_report(out)
     action_space, policy_name = POLICY_STYLES[args.policy_style]
     return {
         "task": args.task,
@@ -319,16 +366,15 @@ def measured_result(out: Path, episode_log: Path, timings: dict[str, float], arg
         "policy_style": args.policy_style,
         "action_space": action_space,
         "recipe": dataclasses.asdict(args.recipe),
-        "recipe_differences_from_default": differences_from_default(args.task),
+        "recipe_differences_from_default": differences_from_default(args.task, args.recipes),
+        "recipes_file": str(args.recipes) if args.recipes else "packaged configs/learning_recipes.json",
         "train_config": args.train_config.name,
         "seeds": {
             "demonstrations_first_seed_of_each_shard": shards,
             "demonstration_attempts": _attempted_seeds(out),
             "evaluation": [args.eval_seed, args.eval_seed + n - 1],
         },
-        "backbone": {
-            k: backbone[k] for k in ("config", "heldout_rms_error_mm", "train_wall_s") if k in backbone
-        },
+        "backbone": args.backbone_record,
         "wall_s": {k.removesuffix("_s"): round(v, 1) for k, v in timings.items()},
         "wall_total_min": round(sum(timings.values()) / 60, 1),
         "eval": {
@@ -383,8 +429,18 @@ def summarize(
     n, successes = ev["episodes"], ev["successes"]
     lo, hi = ev["wilson95"]
     wall = result["wall_s"]
-    errors = result["backbone"].get("heldout_rms_error_mm", {})
+    record = result["backbone"]
+    errors = record.get("heldout_rms_error_mm", {})
+    if args.backbone == "shared":  # one line: the errors of this task's objects
+        errors = {k.split("/", 1)[1]: v for k, v in errors.items() if k.startswith(f"{args.task}/")}
     backbone_error = ", ".join(f"{k} {v:.1f} mm" for k, v in errors.items()) or "no report"
+    starts = {
+        "shared": f"the machine's shared backbone ({'built' if record.get('built_this_run') else 'reused'}), "
+        f"{record.get('path')}, held-out RMS error {backbone_error}",
+        "own": f"pretrained {args.pretrain_steps} steps on {args.pretrain_camera} frames, held-out RMS error "
+        f"{backbone_error}",
+        "random": "random initialisation",
+    }
     videos = sorted(str(p) for p in (eval_dir / "videos").rglob("*.mp4"))
     lines = [
         f"# wrench-act demo: {args.task}, {result['policy']} ({args.policy_style} demonstrations, "
@@ -395,13 +451,7 @@ def summarize(
         f"- median 99th-percentile TCP contact force: {ev['median_p99_force_n']:.1f} N",
         f"- demonstrations: {args.episodes} scripted {args.policy_style} episodes from seed {args.seed} "
         f"({args.gen_jobs} shards, shard k from seed + k * {SHARD_SEED_STRIDE}), {dataset_root}",
-        "- backbone: "
-        + (
-            f"pretrained {args.pretrain_steps} steps on {args.pretrain_camera} frames, held-out RMS error "
-            f"{backbone_error}"
-            if args.pretrain_steps
-            else "random initialisation"
-        ),
+        f"- backbone: {starts[record['start']]}",
         f"- policy: wrench_act, {args.train_steps} steps, batch {args.batch_size}, checkpoint {checkpoint}",
         f"- evaluation: lerobot-eval, {n} episodes at 50 Hz, {args.n_action_steps} actions per inference, "
         f"seeds from {args.eval_seed}; {eval_dir / 'eval_info.json'}",

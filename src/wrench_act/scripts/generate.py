@@ -14,7 +14,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from wrench_act.features import ORACLE_STATE_FEATURE, oracle_state_feature
+from wrench_act.features import OBJECT_LABELS_FEATURE, ORACLE_STATE_FEATURE, oracle_state_feature
 from wrench_act.ffmpeg_log import quiet_ffmpeg_info
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.scripts.cli_args import InputError
@@ -58,6 +58,9 @@ class GenerateConfig:
     # Also record `observation.environment_state`: the task's object positions from the simulator (oracle
     # perception, for experiments that separate learning the force behaviour from learning to see).
     oracle_state: bool = False
+    # Also record `twin.object_positions`: the same object positions as labels outside the observation
+    # namespace, which no policy takes as an input; they pretrain the camera backbone.
+    object_labels: bool = False
     push_to_hub: bool = False
     private: bool = False
     # Show a progress bar (off when several datasets are generated side by side).
@@ -99,8 +102,10 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
             "seed": cfg.seed,
             "style": cfg.style,
             "oracle_state": cfg.oracle_state,
+            "object_labels": cfg.object_labels,
         }
-        defaults = {"style": "bilateral", "oracle_state": False}  # fields older progress files do not have
+        # Fields that older progress files do not have.
+        defaults = {"style": "bilateral", "oracle_state": False, "object_labels": False}
         found = {key: state.get(key, defaults.get(key)) for key in wanted}
         if found != wanted:
             raise InputError(f"--root {cfg.root} was generated with {found}; it cannot be resumed with {wanted}")
@@ -111,6 +116,8 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
     features = _features(robot)
     if cfg.oracle_state:
         features[ORACLE_STATE_FEATURE] = oracle_state_feature(make_task(cfg.task).oracle_state_names())
+    if cfg.object_labels:
+        features[OBJECT_LABELS_FEATURE] = oracle_state_feature(make_task(cfg.task).oracle_state_names())
     dataset = LeRobotDataset.create(
         cfg.repo_id,
         cfg.fps,
@@ -127,6 +134,7 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
         "fps": cfg.fps,
         "seed": cfg.seed,
         "oracle_state": cfg.oracle_state,
+        "object_labels": cfg.object_labels,
         "next_attempt": 0,
         "attempts": [],
     }
@@ -148,8 +156,10 @@ def _run_episode(
     success_step = None
     for step in range(max_steps):
         obs = robot.get_observation()
-        if cfg.oracle_state:  # where the objects are when the observation is taken, by value name
-            obs |= dict(zip(oracle_names, twin.task.oracle_state(twin.model, twin.data).tolist(), strict=True))
+        # Where the objects are when the observation is taken (m, base frame).
+        objects = twin.task.oracle_state(twin.model, twin.data) if cfg.oracle_state or cfg.object_labels else None
+        if cfg.oracle_state:  # by value name, as build_dataset_frame gathers observation.environment_state
+            obs |= dict(zip(oracle_names, objects.tolist(), strict=True))
         action = teleop.get_action()
         robot.send_action(action)
         frame = {
@@ -157,6 +167,8 @@ def _run_episode(
             **build_dataset_frame(dataset.features, action, prefix="action"),
             "task": description,
         }
+        if cfg.object_labels:
+            frame[OBJECT_LABELS_FEATURE] = objects.astype("float32")
         dataset.add_frame(frame)
         if success_step is None and twin.is_success():
             success_step = step
@@ -324,6 +336,12 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
         help="also record observation.environment_state, the task's object positions from the simulator "
         "(oracle perception for experiments; the robot has no such input)",
     )
+    p.add_argument(
+        "--object-labels",
+        action="store_true",
+        help=f"also record {OBJECT_LABELS_FEATURE}, the same object positions as labels that no policy takes as "
+        "an input (they pretrain the camera backbone)",
+    )
     p.add_argument("--push-to-hub", action="store_true")
     p.add_argument("--private", action="store_true")
     a = p.parse_args(argv)
@@ -341,6 +359,7 @@ def parse_args(argv: list[str] | None = None) -> GenerateConfig:
         vcodec=a.vcodec,
         keep_failures=a.keep_failures,
         oracle_state=a.oracle_state,
+        object_labels=a.object_labels,
         push_to_hub=a.push_to_hub,
         private=a.private,
     )

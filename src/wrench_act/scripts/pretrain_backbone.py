@@ -1,7 +1,7 @@
 """`wrench-act-pretrain-backbone`: pretrain ACT's ResNet on a twin dataset to locate the task's objects.
 
-Reads one camera's frames and the oracle object positions of a local dataset recorded with `wrench-act-generate
---oracle-state`, trains the ResNet to regress each object's position relative to the TCP, and writes the trunk
+Reads one camera's frames and the object positions of a local dataset recorded with `wrench-act-generate
+--object-labels`, trains the ResNet to regress each object's position relative to the TCP, and writes the trunk
 as a `.safetensors` file for `lerobot-train --policy.pretrained_backbone_weights_path=...`, with a JSON report
 (held-out localisation error in mm) beside it. See `wrench_act.policies.wrench_act.backbone_pretraining`.
 """
@@ -34,6 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--frame-stride", type=positive_int, default=d.frame_stride)
     p.add_argument("--lr", type=positive_float, default=d.lr)
     p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--torch-threads", type=positive_int, default=d.torch_threads, help="part of the result (float sums)")
     p.add_argument("--vision-backbone", default=d.vision_backbone, choices=("resnet18", "resnet34", "resnet50"))
     a = p.parse_args(argv)
     cfg = BackbonePretrainingConfig(
@@ -44,6 +45,7 @@ def main(argv: list[str] | None = None) -> None:
         lr=a.lr,
         seed=a.seed,
         vision_backbone=a.vision_backbone,
+        torch_threads=a.torch_threads,
     )
     logging.basicConfig(level=logging.INFO)
     # Importing LeRobot may already have given the root logger a handler at WARNING: show our progress anyway.

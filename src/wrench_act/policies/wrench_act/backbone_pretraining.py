@@ -5,10 +5,10 @@ randomly initialised ResNet-18 learns to locate a hole from ACT's action loss al
 budget. This recipe stands in for the ImageNet start: the same ResNet, trained to regress where each of the
 task's objects lies relative to the tool centre point, from one camera's frames of a demonstration dataset.
 
-Targets come from the dataset's `observation.environment_state` (recorded with `wrench-act-generate
---oracle-state`): each object position [m] minus the TCP position `ee.x, ee.y, ee.z` [m], in the base frame, per
-frame. They are used for pretraining only: the policy built on these weights still takes only the robot's state
-and camera images as inputs. Images are normalised with ImageNet's mean and std, as ACT sees them with
+Targets come from the dataset's `twin.object_positions` (recorded with `wrench-act-generate --object-labels`,
+outside the observation namespace): each object position [m] minus the TCP position `ee.x, ee.y, ee.z` [m], in the base frame, per frame.
+They are used for pretraining only: the policy built on these weights still takes only the robot's state and
+camera images as inputs. Images are normalised with ImageNet's mean and std, as ACT sees them with
 `dataset.use_imagenet_stats=true`, and the saved state dict (without the regression head) loads into ACT through
 `--policy.pretrained_backbone_weights_path`.
 """
@@ -19,6 +19,8 @@ import json
 import logging
 import math
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -27,7 +29,7 @@ import torch
 import torchvision
 from torch import nn
 
-from wrench_act.features import ORACLE_STATE_FEATURE
+from wrench_act.features import OBJECT_LABELS_FEATURE
 
 logger = logging.getLogger(__name__)
 
@@ -49,8 +51,11 @@ class BackbonePretrainingConfig:
         batch_size: Images per step.
         lr: Peak learning rate.
         weight_decay: AdamW weight decay.
-        seed: Seeds the shuffling and the head's initialisation.
+        seed: Seeds the shuffling and the network's initialisation.
         vision_backbone: A torchvision ResNet name; the policy's `vision_backbone` must be the same.
+        torch_threads: CPU threads of the training step. Part of the result, not only of its speed: the thread
+            count sets the order of floating-point sums, so the same frames, seed and thread count give the same
+            weights bit for bit on one CPU, and another count gives other weights.
     """
 
     camera: str = "wrist"
@@ -62,16 +67,69 @@ class BackbonePretrainingConfig:
     weight_decay: float = 1e-4
     seed: int = 0
     vision_backbone: str = "resnet18"
+    torch_threads: int = 2
+
+
+@contextmanager
+def _deterministic_torch(threads: int) -> Iterator[None]:
+    """Deterministic kernels and a fixed intra-op thread count for the block; torch's settings are restored."""
+    threads_before = torch.get_num_threads()
+    deterministic_before = torch.are_deterministic_algorithms_enabled()
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads_before)
+        torch.use_deterministic_algorithms(deterministic_before)
 
 
 @dataclass
 class LocalisationFrames:
-    """Frames of one camera and their targets, object positions relative to the TCP [m], base frame."""
+    """Frames of one camera and their targets, object positions relative to the TCP [m], base frame.
+
+    Frames of several datasets (tasks) are joined by `join_frames`: a target that does not belong to a frame's
+    dataset (another task's object) is NaN there and plays no part in the loss or the errors.
+    """
 
     images: torch.Tensor  # (N, 3, H, W) uint8
-    targets: np.ndarray  # (N, 3 * objects) float32 [m]
-    episodes: np.ndarray  # (N,) episode index of each frame
+    targets: np.ndarray  # (N, 3 * objects) float32 [m], NaN where not a target of the frame's dataset
+    episodes: np.ndarray  # (N,) episode index of each frame, unique across joined datasets
     target_names: list[str]
+    datasets: np.ndarray | None = None  # (N,) which joined dataset each frame came from; None: one dataset
+
+    def dataset_ids(self) -> np.ndarray:
+        return np.zeros(len(self.episodes), dtype=np.int64) if self.datasets is None else self.datasets
+
+
+def join_frames(parts: list[tuple[str, LocalisationFrames]]) -> LocalisationFrames:
+    """The frames of several datasets as one set. Parts of the same name (a task's bilateral and VR
+    demonstrations) share their target columns, named `<name>/<target>`; other parts' targets are NaN there.
+    Episode indices are made unique, and each part is its own dataset for the held-out split."""
+    columns: dict[str, tuple[int, list[str]]] = {}
+    for name, frames in parts:
+        if name not in columns:
+            columns[name] = (sum(len(c[1]) for c in columns.values()), frames.target_names)
+        elif columns[name][1] != frames.target_names:
+            raise ValueError(f"parts named {name!r} have different targets: {columns[name][1]}, {frames.target_names}")
+    width = sum(len(names) for _, names in columns.values())
+    targets, episodes, datasets = [], [], []
+    episode_offset = 0
+    for k, (name, frames) in enumerate(parts):
+        first = columns[name][0]
+        block = np.full((len(frames.targets), width), np.nan, dtype=np.float32)
+        block[:, first : first + frames.targets.shape[1]] = frames.targets
+        targets.append(block)
+        episodes.append(frames.episodes + episode_offset)
+        datasets.append(np.full(len(frames.episodes), k, dtype=np.int64))
+        episode_offset += int(frames.episodes.max()) + 1 if len(frames.episodes) else 0
+    return LocalisationFrames(
+        torch.cat([f.images for _, f in parts]),
+        np.concatenate(targets),
+        np.concatenate(episodes),
+        [f"{name}/{target}" for name, (_, names) in columns.items() for target in names],
+        np.concatenate(datasets),
+    )
 
 
 def relative_object_positions(state: np.ndarray, env_state: np.ndarray, state_names: list[str]) -> np.ndarray:
@@ -91,22 +149,22 @@ def load_localisation_frames(dataset, camera: str, frame_stride: int) -> Localis
 
     features = dataset.meta.features
     image_key = IMAGE_KEY_PREFIX + camera
-    if ORACLE_STATE_FEATURE not in features:
+    if OBJECT_LABELS_FEATURE not in features:
         raise ValueError(
-            f"the dataset has no {ORACLE_STATE_FEATURE!r} to learn object positions from; record it with "
-            "`wrench-act-generate --oracle-state`"
+            f"the dataset has no {OBJECT_LABELS_FEATURE!r} to learn object positions from; record them with "
+            "`wrench-act-generate --object-labels`"
         )
     if image_key not in dataset.meta.video_keys:
         cameras = sorted(k.removeprefix(IMAGE_KEY_PREFIX) for k in dataset.meta.video_keys)
         raise ValueError(f"the dataset has no camera {camera!r} stored as video; it has {cameras}")
     state_names = list(features["observation.state"]["names"])
-    env_names = list(features[ORACLE_STATE_FEATURE]["names"])
+    env_names = list(features[OBJECT_LABELS_FEATURE]["names"])
     table = dataset.hf_dataset.with_format("numpy")
     episode_index = np.asarray(table["episode_index"]).reshape(-1)
     frame_index = np.asarray(table["frame_index"]).reshape(-1)
     timestamps = np.asarray(table["timestamp"], dtype=np.float64).reshape(-1)
     state = np.stack(table["observation.state"]).astype(np.float64)
-    env_state = np.stack(table[ORACLE_STATE_FEATURE]).astype(np.float64)
+    env_state = np.stack(table[OBJECT_LABELS_FEATURE]).astype(np.float64)
 
     keep = frame_index % frame_stride == 0
     images = []
@@ -143,24 +201,44 @@ def _rms_error_m(model: nn.Module, images: torch.Tensor, targets: np.ndarray, me
     preds = [model(_normalise(images[i : i + batch])).numpy() for i in range(0, len(images), batch)]
     model.train()
     err = np.concatenate(preds) * std + mean - targets
-    return np.sqrt(np.mean(err**2, axis=0))
+    return np.sqrt(np.nanmean(err**2, axis=0))
+
+
+def _heldout_frames(frames: LocalisationFrames, fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """Which frames are held out (the last `fraction` of each joined dataset's episodes, at least one where a
+    dataset has two or more), and those episodes."""
+    is_val = np.zeros(len(frames.episodes), dtype=bool)
+    held = []
+    ids = frames.dataset_ids()
+    for k in np.unique(ids):
+        episodes = np.unique(frames.episodes[ids == k])
+        n_val = int(round(len(episodes) * fraction))
+        if fraction > 0 and len(episodes) > 1:
+            n_val = max(n_val, 1)  # a few episodes still get a held-out error
+        val_eps = episodes[len(episodes) - n_val :] if n_val else episodes[:0]
+        is_val |= np.isin(frames.episodes, val_eps)
+        held += [int(e) for e in val_eps]
+    return is_val, np.asarray(held, dtype=np.int64)
 
 
 def pretrain_backbone(frames: LocalisationFrames, cfg: BackbonePretrainingConfig) -> tuple[dict, dict]:
     """Train a ResNet to regress `frames.targets`; return its trunk's state dict (no `fc`) and a report with
-    the held-out RMS error per target [mm] against always predicting the training mean."""
-    episodes = np.unique(frames.episodes)
-    n_val = int(round(len(episodes) * cfg.holdout_fraction))
-    if cfg.holdout_fraction > 0 and len(episodes) > 1:
-        n_val = max(n_val, 1)  # a few episodes still get a held-out error
-    val_eps = episodes[len(episodes) - n_val :] if n_val else episodes[:0]
-    is_val = np.isin(frames.episodes, val_eps)
+    the held-out RMS error per target [mm] against always predicting the training mean. Deterministic: the
+    same frames and config give the same weights (see `BackbonePretrainingConfig.torch_threads`)."""
+    with _deterministic_torch(cfg.torch_threads):
+        return _pretrain(frames, cfg)
+
+
+def _pretrain(frames: LocalisationFrames, cfg: BackbonePretrainingConfig) -> tuple[dict, dict]:
+    is_val, val_eps = _heldout_frames(frames, cfg.holdout_fraction)
     train_idx = np.flatnonzero(~is_val)
     if len(train_idx) < cfg.batch_size:
         raise ValueError(f"{len(train_idx)} training frames is fewer than one batch of {cfg.batch_size}")
-    mean = frames.targets[train_idx].mean(axis=0)
-    std = frames.targets[train_idx].std(axis=0) + 1e-6
+    mean = np.nanmean(frames.targets[train_idx], axis=0)
+    std = np.nanstd(frames.targets[train_idx], axis=0) + 1e-6
     targets_n = torch.from_numpy((frames.targets - mean) / std)
+    applies = ~torch.isnan(targets_n)  # which targets belong to each frame's dataset
+    targets_n = torch.nan_to_num(targets_n)
 
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
@@ -179,7 +257,8 @@ def pretrain_backbone(frames: LocalisationFrames, cfg: BackbonePretrainingConfig
             order, cursor = rng.permutation(train_idx), 0
         idx = order[cursor : cursor + cfg.batch_size]
         cursor += cfg.batch_size
-        loss = nn.functional.smooth_l1_loss(model(_normalise(frames.images[idx])), targets_n[idx])
+        mask = applies[idx]
+        loss = nn.functional.smooth_l1_loss(model(_normalise(frames.images[idx]))[mask], targets_n[idx][mask])
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
@@ -202,7 +281,7 @@ def pretrain_backbone(frames: LocalisationFrames, cfg: BackbonePretrainingConfig
     if is_val.any():
         val = np.flatnonzero(is_val)
         rms = _rms_error_m(model, frames.images[val], frames.targets[val], mean, std, 64)
-        baseline = np.sqrt(np.mean((frames.targets[val] - mean) ** 2, axis=0))
+        baseline = np.sqrt(np.nanmean((frames.targets[val] - mean) ** 2, axis=0))
         report["heldout_rms_error_mm"] = {n: round(1000 * float(e), 2) for n, e in zip(frames.target_names, rms)}
         report["heldout_rms_of_mean_predictor_mm"] = {
             n: round(1000 * float(e), 2) for n, e in zip(frames.target_names, baseline)
