@@ -30,6 +30,12 @@ from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
 INPUT_SETS = ("state", "state+hole", "state+hole+belief")
+# Depth of the connector's latch detent below the socket entrance (m, scene_connector_insertion.xml): the latch
+# snaps under a plug-on-detent force above 20 N held for 30 ms. Frames with the tip within 2 mm of it are where
+# the expert's latching push must be reproduced.
+DETENT_DEPTH_M = {"connector_insertion": 0.008}
+DETENT_BAND_M = 0.002
+LATCH_FORCE_N = 20.0
 
 
 def record_episode(task: str, seed: int) -> dict[str, np.ndarray]:
@@ -121,7 +127,11 @@ def main() -> None:
           f"{n_train} train / {len(test)} held out, recorded in {time.perf_counter() - t0:.0f} s")
     # Contact frames: the peg tip within 2 mm of the hole entrance or below it (search and insertion), where the
     # expert's decisions matter; free-space frames are a smooth spring to the hover point.
-    contact = np.concatenate([e["depth"] for e in test]) > -0.002
+    depth = np.concatenate([e["depth"] for e in test])
+    contact = depth > -0.002
+    masks = {"all": np.ones_like(contact), "contact": contact}
+    if args.task in DETENT_DEPTH_M:
+        masks["detent"] = np.abs(depth - DETENT_DEPTH_M[args.task]) < DETENT_BAND_M
     names = WRENCH_ACTION_NAMES[:6]
     print(f"{'inputs':20s} {'frames':8s} " + " ".join(f"{n:>10s}" for n in names) + f" {'mean':>7s}")
     result: dict = {"task": args.task, "label": args.label, "episodes": args.episodes, "seed": args.seed,
@@ -131,12 +141,27 @@ def main() -> None:
         x_train = np.concatenate([inputs(e, input_set) for e in train])
         x_test = np.concatenate([inputs(e, input_set) for e in test])
         pred = fit_and_predict(x_train, y_train, x_test, args.steps, args.seed)
-        for frames, mask in (("all", np.ones_like(contact)), ("contact", contact)):
+        for frames, mask in masks.items():
             r2 = r_squared(y_test[mask], pred[mask])
             scores = dict(zip(names, map(float, r2), strict=True)) | {"mean": float(r2.mean())}
             result["r2"].setdefault(frames, {})[input_set] = scores
             print(f"{input_set:20s} {frames:8s} " + " ".join(f"{v:10.3f}" for v in r2) + f" {r2.mean():7.3f}")
+        if "detent" in masks:  # the push on the latch: recorded and predicted fz, N (negative = down)
+            fz = names.index("wrench.fz")
+            rec, hat = y_test[masks["detent"], fz], pred[masks["detent"], fz]
+            result.setdefault("detent_fz_n", {})[input_set] = summary = {
+                "frames": int(masks["detent"].sum()),
+                "recorded_median": round(float(np.median(rec)), 2),
+                "predicted_median": round(float(np.median(hat)), 2),
+                "recorded_beyond_latch_force": round(float(np.mean(rec < -LATCH_FORCE_N)), 3),
+                "predicted_beyond_latch_force": round(float(np.mean(hat < -LATCH_FORCE_N)), 3),
+                "mean_abs_error": round(float(np.mean(np.abs(hat - rec))), 2),
+            }
+            print(f"{input_set:20s} detent fz: {summary}")
     if args.json is not None:
+        from wrench_act.provenance import provenance
+
+        result |= provenance()
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result, indent=2) + "\n")
 

@@ -167,6 +167,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 f"not {args.camera_height} x {args.camera_width}; use --backbone own"
             )
         args.pretrain_camera = spec.pretraining.camera
+        backbone_scenes = range(spec.seed, spec.seed + SHARD_SEED_STRIDE)
+        if set(backbone_scenes) & set(range(args.eval_seed, args.eval_seed + args.eval_episodes)):
+            p.error(
+                f"argument --eval-seed: scenes {args.eval_seed}+ overlap the shared backbone's scenes "
+                f"({spec.seed} to {spec.seed + SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
+            )
     if args.pretrain_camera not in cameras and (args.backbone == "shared" or args.pretrain_steps):
         p.error(
             f"argument --pretrain-camera: the policy of {args.train_config} does not see {args.pretrain_camera!r} "
