@@ -20,6 +20,7 @@ import argparse
 import json
 import platform
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,11 @@ def r_squared(y: np.ndarray, pred: np.ndarray) -> np.ndarray:
 
 def fit_and_predict(x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray, steps: int, seed: int) -> np.ndarray:
     """Held-out predictions of an MLP (2 x 256, SiLU) fitted with Adam on standardised data."""
+    return fit_mlp(x_train, y_train, steps, seed)(x_test)
+
+
+def fit_mlp(x_train: np.ndarray, y_train: np.ndarray, steps: int, seed: int) -> Callable[[np.ndarray], np.ndarray]:
+    """An MLP (2 x 256, SiLU) fitted with Adam on standardised data, as a function from inputs to outputs."""
     torch.manual_seed(seed)
     x_mean, x_std = x_train.mean(0), x_train.std(0) + 1e-9
     y_mean, y_std = y_train.mean(0), y_train.std(0) + 1e-9
@@ -102,8 +108,12 @@ def fit_and_predict(x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
-    with torch.no_grad():
-        return net(torch.tensor((x_test - x_mean) / x_std, dtype=torch.float32)).numpy() * y_std + y_mean
+
+    @torch.no_grad()
+    def predict(x: np.ndarray) -> np.ndarray:
+        return net(torch.tensor((x - x_mean) / x_std, dtype=torch.float32)).numpy() * y_std + y_mean
+
+    return predict
 
 
 def main() -> None:

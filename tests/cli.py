@@ -28,6 +28,23 @@ def run_cli(name: str, *args: str, timeout_s: float = 600.0, cwd: Path | None = 
     )
 
 
+def train_briefly(repo_id: str, root: Path, output_dir: Path, *args: str) -> Path:
+    """Two steps of stock `lerobot-train` on a local dataset, saved once; the checkpoint's `pretrained_model`."""
+    proc = run_cli(
+        "lerobot-train",
+        *args,
+        f"--dataset.repo_id={repo_id}",
+        f"--dataset.root={root}",
+        "--steps=2",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_freq=2",
+        f"--output_dir={output_dir}",
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    return output_dir / "checkpoints" / "last" / "pretrained_model"
+
+
 def generate_dataset(
     root: Path, repo_id: str, num_episodes: int, seed: int, height: int, width: int, *extra: str
 ) -> dict:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli import run_cli
+from tests.cli import run_cli, train_briefly
 from wrench_act.learning_recipe import load_recipes, recipe_for, shared_backbone_spec
 from wrench_act.package_files import packaged_config
 from wrench_act.sim.tasks import TRAINING_TASKS
@@ -46,20 +46,10 @@ def test_each_task_recipe_trains_a_few_steps_under_stock_lerobot_train(task: str
         f"--camera-height={H}", f"--camera-width={W}",
     )  # fmt: skip
     assert gen.returncode == 0, gen.stdout[-3000:]
-    train = run_cli(
-        "lerobot-train",
-        f"--config_path={recipe.train_config_path()}",
+    checkpoint = train_briefly(
+        f"local/{task}", root, tmp_path / "train", f"--config_path={recipe.train_config_path()}",
         *recipe.train_arguments(),
-        f"--dataset.repo_id=local/{task}",
-        f"--dataset.root={root}",
-        "--steps=2",
-        "--batch_size=2",
-        "--num_workers=0",
-        "--save_freq=2",
-        f"--output_dir={tmp_path / 'train'}",
-    )
-    assert train.returncode == 0, train.stdout[-3000:]
-    checkpoint = tmp_path / "train" / "checkpoints" / "last" / "pretrained_model"
+    )  # fmt: skip
     saved = json.loads((checkpoint / "train_config.json").read_text())
     for name, value in recipe.train_overrides.items():
         section, field = name.split(".", 1) if "." in name else (None, name)

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 from lerobot.utils.constants import OBS_ENV_STATE
 
-from tests.cli import generate_dataset, run_cli
+from tests.cli import generate_dataset, run_cli, train_briefly
 from wrench_act.envs import WrenchActSimEnvConfig
 from wrench_act.features import CAMERA_NAMES, OBJECT_LABELS_FEATURE, ORACLE_STATE_FEATURE
 from wrench_act.sim.config_twin import TwinConfig
@@ -74,23 +74,16 @@ def test_stock_act_trained_on_a_labelled_dataset_runs_in_the_env_with_its_defaul
 ) -> None:
     """A new user's first try: LeRobot's own `act` on the main job's kind of dataset, then stock lerobot-eval on
     wrench_act_sim without the oracle option (the labels must not have become a policy input)."""
-    train = run_cli(
-        "lerobot-train",
+    checkpoint = train_briefly(
+        "local/oracle_test",
+        labels_root,
+        tmp_path / "train",
         "--policy.type=act",
         "--policy.device=cpu",
         "--policy.push_to_hub=false",
         "--policy.pretrained_backbone_weights=null",  # offline: no ImageNet download
-        "--dataset.repo_id=local/oracle_test",
-        f"--dataset.root={labels_root}",
         "--dataset.video_backend=pyav",
-        "--steps=2",
-        "--batch_size=2",
-        "--num_workers=0",
-        "--save_freq=2",
-        f"--output_dir={tmp_path / 'train'}",
     )
-    assert train.returncode == 0, train.stdout[-3000:]
-    checkpoint = tmp_path / "train" / "checkpoints" / "last" / "pretrained_model"
     inputs = json.loads((checkpoint / "config.json").read_text())["input_features"]
     assert sorted(inputs) == sorted(["observation.state"] + [f"observation.images.{c}" for c in CAMERA_NAMES])
 
