@@ -167,8 +167,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                 f"not {args.camera_height} x {args.camera_width}; use --backbone own"
             )
         args.pretrain_camera = spec.pretraining.camera
-        backbone_scenes = range(spec.seed, spec.seed + SHARD_SEED_STRIDE)
-        if set(backbone_scenes) & set(range(args.eval_seed, args.eval_seed + args.eval_episodes)):
+        if max(spec.seed, args.eval_seed) < min(spec.seed + SHARD_SEED_STRIDE, args.eval_seed + args.eval_episodes):
             p.error(
                 f"argument --eval-seed: scenes {args.eval_seed}+ overlap the shared backbone's scenes "
                 f"({spec.seed} to {spec.seed + SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
