@@ -81,8 +81,13 @@ def main() -> None:
     states = np.concatenate([d["state"] for d in demos])
     holes = np.concatenate([d["hole"] for d in demos])
     actions = np.concatenate([d["action"] for d in demos])[:, :6]
-    result: dict = {"task": TASK, "demonstrations": args.episodes, "demo_seeds": [args.seed, args.seed + args.episodes - 1],
-                    "eval_seeds": [args.eval_seed, args.eval_seed + args.rollouts - 1], "predictors": {}}  # fmt: skip
+    result: dict = {
+        "task": TASK,
+        "demonstrations": args.episodes,
+        "demo_seeds": [args.seed, args.seed + args.episodes - 1],
+        "eval_seeds": [args.eval_seed, args.eval_seed + args.rollouts - 1],
+        "predictors": {},
+    }
     for name, dropped in INPUT_SETS.items():
         predict = fit_mlp(_inputs(states, holes, dropped), actions, args.steps, args.seed)
         episodes = [rollout(predict, dropped, args.eval_seed + k) for k in range(args.rollouts)]

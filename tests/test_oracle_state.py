@@ -53,7 +53,9 @@ def labels_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.mark.slow
-def test_object_labels_add_exactly_the_hole_position_outside_the_observations(labels_root: Path, plain_root: Path) -> None:
+def test_object_labels_add_exactly_the_hole_position_outside_the_observations(
+    labels_root: Path, plain_root: Path
+) -> None:
     from lerobot.utils.feature_utils import dataset_to_policy_features
 
     plain = json.loads((plain_root / "meta" / "info.json").read_text())["features"]

@@ -1,11 +1,12 @@
 """Each task's CPU learning recipe: the settings of every stage of `wrench-act-demo`, as data.
 
 The recipes live in the packaged `configs/learning_recipes.json`: a `default` recipe and, per task, only the
-fields in which that task differs, and the spec of the backbone that all tasks share (`shared_backbone`). One recipe per task is shared by all of that task's policies (bilateral
-wrench, VR pose, and the converted datasets' policies), so that they differ in action space and interface
-only, never in tuning effort. `train_config` names a packaged stock `lerobot-train` config, and
-`train_overrides` are extra `lerobot-train` arguments (`{"policy.chunk_size": 50}` becomes
-`--policy.chunk_size=50`), so a recipe is reproduced by hand with the stock CLIs.
+fields in which that task differs, and the spec of the backbone that all tasks share (`shared_backbone`). One
+recipe per task is shared by all of that task's policies (bilateral wrench, VR pose, and the converted
+datasets' policies), so that they differ in action space and interface only, never in tuning effort.
+`train_config` names a packaged stock `lerobot-train` config, and `train_overrides` are extra `lerobot-train`
+arguments (`{"policy.chunk_size": 50}` becomes `--policy.chunk_size=50`), so a recipe is reproduced by hand
+with the stock CLIs.
 """
 
 from __future__ import annotations

@@ -34,7 +34,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--frame-stride", type=positive_int, default=d.frame_stride)
     p.add_argument("--lr", type=positive_float, default=d.lr)
     p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument("--torch-threads", type=positive_int, default=d.torch_threads, help="part of the result (float sums)")
+    p.add_argument(
+        "--torch-threads", type=positive_int, default=d.torch_threads, help="part of the result (float sums)"
+    )
     p.add_argument("--vision-backbone", default=d.vision_backbone, choices=("resnet18", "resnet34", "resnet50"))
     a = p.parse_args(argv)
     cfg = BackbonePretrainingConfig(

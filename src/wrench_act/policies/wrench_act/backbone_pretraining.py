@@ -6,11 +6,11 @@ budget. This recipe stands in for the ImageNet start: the same ResNet, trained t
 task's objects lies relative to the tool centre point, from one camera's frames of a demonstration dataset.
 
 Targets come from the dataset's `twin.object_positions` (recorded with `wrench-act-generate --object-labels`,
-outside the observation namespace): each object position [m] minus the TCP position `ee.x, ee.y, ee.z` [m], in the base frame, per frame.
-They are used for pretraining only: the policy built on these weights still takes only the robot's state and
-camera images as inputs. Images are normalised with ImageNet's mean and std, as ACT sees them with
-`dataset.use_imagenet_stats=true`, and the saved state dict (without the regression head) loads into ACT through
-`--policy.pretrained_backbone_weights_path`.
+outside the observation namespace): each object position [m] minus the TCP position `ee.x, ee.y, ee.z` [m], in
+the base frame, per frame. They are used for pretraining only: the policy built on these weights still takes
+only the robot's state and camera images as inputs. Images are normalised with ImageNet's mean and std, as ACT
+sees them with `dataset.use_imagenet_stats=true`, and the saved state dict (without the regression head) loads
+into ACT through `--policy.pretrained_backbone_weights_path`.
 """
 
 from __future__ import annotations
