@@ -12,6 +12,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import threading
 from typing import Any
 
 import numpy as np
@@ -61,7 +62,11 @@ class PolicyChunks:
 
 
 class PolicyProcess:
-    """`PolicyChunks` in a spawned process; the same calls. A crash there raises `RuntimeError` here."""
+    """`PolicyChunks` in a spawned process; the same calls. A crash there raises `RuntimeError` here.
+
+    Calls may come from several threads (the inference worker predicts while the loop resets between episodes):
+    each request and its reply are one exchange on the pipe, so no caller ever reads another call's reply.
+    """
 
     def __init__(
         self,
@@ -82,6 +87,7 @@ class PolicyProcess:
         )
         self._proc.start()
         child.close()
+        self._exchange = threading.Lock()
         if not self._conn.poll(start_timeout_s):
             self.close()
             raise RuntimeError(f"the policy process did not load the policy within {start_timeout_s:.0f} s")
@@ -98,12 +104,14 @@ class PolicyProcess:
         return value
 
     def __call__(self, observation: dict[str, Any]) -> np.ndarray:
-        self._conn.send(("predict", observation))
-        return self._reply()
+        with self._exchange:
+            self._conn.send(("predict", observation))
+            return self._reply()
 
     def reset(self) -> None:
-        self._conn.send(("reset", None))
-        self._reply()
+        with self._exchange:
+            self._conn.send(("reset", None))
+            self._reply()
 
     def close(self) -> None:
         try:
