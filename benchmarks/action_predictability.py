@@ -17,7 +17,6 @@ Run: `.venv/bin/python benchmarks/action_predictability.py --episodes 50 --json 
 """
 
 import argparse
-import json
 import platform
 import time
 from collections.abc import Callable
@@ -169,11 +168,9 @@ def main() -> None:
             }
             print(f"{input_set:20s} detent fz: {summary}")
     if args.json is not None:
-        from wrench_act.provenance import provenance
+        from wrench_act.provenance import write_result
 
-        result |= provenance()
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        write_result(args.json, result)
 
 
 if __name__ == "__main__":

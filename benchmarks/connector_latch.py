@@ -13,7 +13,6 @@ Run: `.venv/bin/python benchmarks/connector_latch.py --episodes 50 --rollouts 20
 """
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -105,11 +104,9 @@ def main() -> None:
               f"{result['predictors'][name]['latched']}, max detent force per episode (N): "
               f"{[e['max_detent_force_n'] for e in episodes]}", flush=True)  # fmt: skip
     if args.json is not None:
-        from wrench_act.provenance import provenance
+        from wrench_act.provenance import write_result
 
-        result |= provenance()
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=1) + "\n")
+        write_result(args.json, result)
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import subprocess
@@ -59,3 +60,9 @@ def provenance(directory: Path | None = None) -> dict[str, object]:
             "python": platform.python_version(),
         },
     }
+
+
+def write_result(path: Path, result: dict) -> None:
+    """Write a measurement's `result` as JSON with its provenance (commit, command, versions, machine)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result | provenance(), indent=1) + "\n")
