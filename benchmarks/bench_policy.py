@@ -20,7 +20,7 @@ import time
 
 import torch
 
-import wrench_act  # noqa: F401  (registers the policy type)
+import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 from wrench_act.policies.wrench_act import WrenchACTConfig, make_wrench_act_features
 from wrench_act.policies.wrench_act.modeling_wrench_act import WrenchACTPolicy
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
-
 from action_predictability import fit_mlp, record_episode
+
 from wrench_act.features import FT_NAMES, STATE_NAMES, WRENCH_NAMES
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.stats import wilson_interval

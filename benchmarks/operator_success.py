@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from wrench_act.sim.operators.episode import STYLES, run_scripted_episode
+from wrench_act.scripts.scripted_episode import STYLES, run_scripted_episode
 from wrench_act.sim.tasks import TASKS
 from wrench_act.stats import wilson_interval
 

@@ -16,8 +16,8 @@ import time
 import mujoco
 import numpy as np
 
+from wrench_act.scripts.scripted_episode import STYLES, run_scripted_episode
 from wrench_act.sim import tasks
-from wrench_act.sim.operators.episode import STYLES, run_scripted_episode
 from wrench_act.sim.tasks.peg_insertion import HOLE_WALLS, PegInsertion, PegInsertionParams
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.stats import wilson_interval

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import torch
 
-import wrench_act  # noqa: F401  (registers the wrench_act policy)
+import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 from wrench_act.features import CAMERA_NAMES
 
 

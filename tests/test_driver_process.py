@@ -16,7 +16,7 @@ import pytest
 
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 
 HOST = "127.0.0.24"
 DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0)
@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 HOST_SCRIPT = """
 import sys, time
 from wrench_act.cameras import fake_ur_cameras
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 host = sys.argv[1]
 robot = UR5eFollower(UR5eFollowerConfig(backend="ur_rtde", robot_ip=host, camera_height=32, camera_width=32,

@@ -20,7 +20,7 @@ import pytest
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.arm.interface import ForceModeSettings
 from wrench_act.cameras import fake_ur_cameras
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.spatial import matrix_to_rotvec, rotvec_to_matrix
 

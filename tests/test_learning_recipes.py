@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from tests.cli import run_cli, train_briefly
-from wrench_act.learning_recipe import load_recipes, recipe_for, shared_backbone_spec
 from wrench_act.package_files import packaged_config
+from wrench_act.scripts.learning_recipe import load_recipes, recipe_for, shared_backbone_spec
 from wrench_act.sim.tasks import TRAINING_TASKS
 
 H, W = 32, 48

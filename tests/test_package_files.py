@@ -48,7 +48,7 @@ def test_shipped_record_configs_parse_as_lerobot_record_configs(name: str, teleo
     import draccus
     from lerobot.scripts.lerobot_record import RecordConfig
 
-    import wrench_act  # noqa: F401 - registers the robot and teleoperator types
+    import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 
     config = draccus.parse(config_class=RecordConfig, config_path=str(packaged_config(name)), args=[])
     assert type(config.robot).__name__ == "UR5eFollowerConfig" and config.robot.backend == "ur_rtde"

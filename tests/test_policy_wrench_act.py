@@ -14,7 +14,7 @@ from lerobot.policies.act.configuration_act import ACTConfig
 from lerobot.policies.act.modeling_act import ACTPolicy
 from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
-import wrench_act  # noqa: F401  (registers the policy type)
+import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 from tests.cli import run_cli
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.policies.wrench_act import WrenchACTConfig, make_wrench_act_features

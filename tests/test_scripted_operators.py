@@ -2,7 +2,7 @@
 
 import pytest
 
-from wrench_act.sim.operators.episode import STYLES, run_scripted_episode
+from wrench_act.scripts.scripted_episode import STYLES, run_scripted_episode
 from wrench_act.sim.tasks import TASKS
 
 

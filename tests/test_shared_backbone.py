@@ -15,7 +15,7 @@ from wrench_act.policies.wrench_act.backbone_pretraining import (
     join_frames,
     pretrain_backbone,
 )
-from wrench_act.policies.wrench_act.shared_backbone import SharedBackboneSpec, backbone_path, ensure_shared_backbone
+from wrench_act.scripts.shared_backbone import SharedBackboneSpec, backbone_path, ensure_shared_backbone
 
 H, W = 32, 48
 SPEC = SharedBackboneSpec(

@@ -18,7 +18,7 @@ import pytest
 
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
+from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
 from wrench_act.robots.ur5e_follower import UR5eFollowerConfig
 

@@ -11,9 +11,8 @@ import pytest
 
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
+from wrench_act.drivers.config_ur_rtde import LeaderSettings, UrRtdeSettings
 from wrench_act.drivers.netft import FTSensorFault, FTSensorStale
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
-from wrench_act.drivers.ur_rtde_leader import LeaderSettings
 from wrench_act.errors import SafetyFaultError
 from wrench_act.features import WRENCH_NAMES
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig

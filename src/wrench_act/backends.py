@@ -1,37 +1,33 @@
-"""Builds the arm backend a robot or teleoperator config asks for; the device classes hold no backend code."""
+"""Builds the arm backend a robot, teleoperator or env config asks for; the device classes hold no backend code.
 
-from dataclasses import dataclass
+One builder per backend (`FOLLOWER_BUILDERS`, `LEADER_BUILDERS`), keyed by the `Backend` literal.
+"""
+
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from wrench_act.arm.interface import ForceModeArm, ForceModeSettings
-from wrench_act.control.command_loop import make_command_loop
-from wrench_act.control.impedance import ImpedanceGains
-from wrench_act.control.wrench_law import WrenchLawGains
-from wrench_act.drivers.driver_process import DriverProcess, DriverProcessSettings
-from wrench_act.drivers.ur_rtde_arm import UrRtdeSettings
-from wrench_act.drivers.ur_rtde_leader import LeaderSettings
-from wrench_act.safety import SafetyLimits
-from wrench_act.sim.config_twin import TwinConfig, TwinPhysics
+from wrench_act.arm.interface import FollowerArm, LeaderArm
+from wrench_act.choices import Backend, VRBackend, check_backend
+from wrench_act.drivers.config_ur_rtde import DriverProcessSettings, LeaderSettings
+from wrench_act.follower_settings import FollowerSettings, UrRtdeFollowerSettings
 
 if TYPE_CHECKING:
-    from wrench_act.teleop.ur5e_vr_pose.config_ur5e_vr_pose import UR5eVRPoseConfig
-
-BACKENDS = ("twin", "ur_rtde")
+    from wrench_act.drivers.webxr_controller import WebXRSettings
 
 
 class TwinCamera:
     """A scene camera of the follower twin, read like a LeRobot camera (RGB uint8, H x W x 3)."""
 
-    def __init__(self, arm: "ForceModeArm", name: str) -> None:
-        self._arm, self.name = arm, name
+    def __init__(self, render: Callable[[str], np.ndarray], name: str) -> None:
+        self._render, self.name = render, name
 
     def connect(self) -> None:
         """Rendered on demand: nothing to open."""
 
     def read(self) -> np.ndarray:
-        return self._arm.twin.render(self.name)
+        return self._render(self.name)
 
     def disconnect(self) -> None:
         """Nothing to close (the twin frees its renderer)."""
@@ -59,93 +55,106 @@ class DeviceCamera:
             self._camera.disconnect()
 
 
-@dataclass
-class FollowerBackendSpec:
-    """Everything a follower backend needs, gathered from the robot or env config."""
-
-    backend: str
-    task: str
-    seed: int
-    camera_height: int
-    camera_width: int
-    twin_id: str
-    force_mode: ForceModeSettings
-    safety: SafetyLimits
-    wrench_law: WrenchLawGains
-    twin_physics: TwinPhysics
-    robot_ip: str = ""
-    action_space: str = "wrench"
-    impedance: ImpedanceGains | None = None
-    ur_rtde: UrRtdeSettings | None = None
-    # Real arm: the Robotiq URCap socket port on the controller; None: no gripper.
-    robotiq_port: int | None = 63352
-    # Real arm: LeRobot camera configs for `top`, `side`, `wrist` (RealSense, OpenCV or the fake UR's).
-    cameras: dict | None = None
+Camera = TwinCamera | DeviceCamera
+FollowerBackend = tuple[FollowerArm, dict[str, Camera]]
 
 
-def check_backend(backend: str) -> None:
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown arm backend {backend!r}; available: {list(BACKENDS)}")
+def make_follower_backend(
+    backend: Backend,
+    settings: FollowerSettings,
+    *,
+    seed: int = 0,
+    twin_id: str = "default",
+    real: UrRtdeFollowerSettings | None = None,
+) -> FollowerBackend:
+    """The follower arm (not yet connected) and its cameras (name -> camera with `read()`).
+
+    `seed` and `twin_id` are the twin's (first scene, pairing name); `real` says how to reach a real arm.
+    """
+    check_backend(backend)
+    return FOLLOWER_BUILDERS[backend](settings, seed, twin_id, real)
 
 
-def make_follower_backend(spec: FollowerBackendSpec) -> tuple[ForceModeArm, dict[str, TwinCamera]]:
-    """The follower arm and its cameras (name -> camera with `read()`)."""
-    check_backend(spec.backend)
-    if spec.backend == "ur_rtde":
-        from lerobot.cameras.utils import make_cameras_from_configs
-
-        cameras = make_cameras_from_configs(spec.cameras or {})
-        return _make_ur_rtde_follower(spec), {name: DeviceCamera(cam) for name, cam in cameras.items()}
+def _twin_follower(
+    settings: FollowerSettings, seed: int, twin_id: str, real: UrRtdeFollowerSettings | None
+) -> FollowerBackend:
     from wrench_act.features import CAMERA_NAMES
+    from wrench_act.sim.config_twin import TwinConfig
     from wrench_act.sim.follower_arm import TwinFollowerArm
 
     twin_config = TwinConfig(
-        task=spec.task,
-        seed=spec.seed,
-        image_height=spec.camera_height,
-        image_width=spec.camera_width,
-        force_mode=spec.force_mode,
-        physics=spec.twin_physics,
+        task=settings.task,
+        seed=seed,
+        image_height=settings.camera_height,
+        image_width=settings.camera_width,
+        force_mode=settings.force_mode,
+        physics=settings.twin_physics,
     )
     arm = TwinFollowerArm(
         twin_config,
-        spec.safety,
-        spec.wrench_law,
-        twin_id=spec.twin_id,
-        action_space=spec.action_space,
-        impedance=spec.impedance,
+        settings.safety,
+        settings.wrench_law,
+        twin_id=twin_id,
+        action_space=settings.action_space,
+        impedance=settings.impedance,
     )
-    return arm, {name: TwinCamera(arm, name) for name in CAMERA_NAMES}
+    return arm, {name: TwinCamera(arm.render, name) for name in CAMERA_NAMES}
 
 
-def _make_ur_rtde_follower(spec: FollowerBackendSpec) -> ForceModeArm:
+def _ur_rtde_follower(
+    settings: FollowerSettings, seed: int, twin_id: str, real: UrRtdeFollowerSettings | None
+) -> FollowerBackend:
+    from lerobot.cameras.utils import make_cameras_from_configs
+
+    from wrench_act.control.command_loop import make_command_loop
+    from wrench_act.drivers.driver_process import FollowerDriverProcess
     from wrench_act.drivers.ur_rtde_arm import build_follower_arm
 
-    settings = spec.ur_rtde or UrRtdeSettings()
+    real = real or UrRtdeFollowerSettings()
     kwargs = {
-        "robot_ip": spec.robot_ip,
-        "loop": make_command_loop(spec.action_space, spec.safety, spec.wrench_law, spec.impedance),
-        "force_mode": spec.force_mode,
-        "settings": settings,
-        "action_space": spec.action_space,
-        "robotiq_port": spec.robotiq_port,
+        "robot_ip": real.robot_ip,
+        "loop": make_command_loop(settings.action_space, settings.safety, settings.wrench_law, settings.impedance),
+        "force_mode": settings.force_mode,
+        "settings": real.ur_rtde,
+        "action_space": settings.action_space,
+        "robotiq_port": real.robotiq_port,
     }
-    name = f"UR5e {spec.robot_ip}"
-    return _in_driver_process(
-        name, spec.robot_ip, build_follower_arm, kwargs, settings.process, settings.max_cycle_gap_s
+    arm = _in_driver_process(
+        FollowerDriverProcess,
+        f"UR5e {real.robot_ip}",
+        real.robot_ip,
+        build_follower_arm,
+        kwargs,
+        real.ur_rtde.process,
+        real.ur_rtde.max_cycle_gap_s,
     )
+    cameras = make_cameras_from_configs(real.cameras)
+    return arm, {name: DeviceCamera(cam) for name, cam in cameras.items()}
+
+
+FOLLOWER_BUILDERS: dict[Backend, Callable[..., FollowerBackend]] = {
+    "twin": _twin_follower,
+    "ur_rtde": _ur_rtde_follower,
+}
 
 
 def _in_driver_process(
-    name: str, robot_ip: str, factory, kwargs: dict, process: DriverProcessSettings, max_cycle_gap_s: float
-) -> ForceModeArm:
-    """The driver `factory(**kwargs)` builds, in its own process unless `process.enabled` is False. If that process
-    ends without its stop sequence, the controller's program is stopped from its dashboard."""
+    process_class: type,
+    name: str,
+    robot_ip: str,
+    factory: Callable,
+    kwargs: dict,
+    process: DriverProcessSettings,
+    max_cycle_gap_s: float,
+):
+    """The driver `factory(**kwargs)` builds, in its own process (a `process_class`) unless `process.enabled` is
+    False. If that process ends without its stop sequence, the controller's program is stopped from its
+    dashboard."""
     if not process.enabled:
         return factory(**kwargs)
     from wrench_act.drivers.ur_dashboard import stop_program
 
-    return DriverProcess(
+    return process_class(
         name,
         factory,
         kwargs,
@@ -157,48 +166,89 @@ def _in_driver_process(
 
 
 def make_leader_backend(
-    backend: str,
+    backend: Backend,
     task: str,
     twin_id: str,
     seed: int,
     follower_ip: str = "",
     leader_ip: str = "",
     leader: LeaderSettings | None = None,
-) -> ForceModeArm:
+) -> LeaderArm:
     """The leader arm: the twin's scripted person, or the real leader UR5e with its Axia80 handle."""
     check_backend(backend)
-    if backend == "ur_rtde":
-        from wrench_act.drivers.ur_rtde_leader import UrRtdeLeaderArm
+    return LEADER_BUILDERS[backend](task, twin_id, seed, follower_ip, leader_ip, leader or LeaderSettings())
 
-        settings = leader or LeaderSettings()
-        kwargs = {"leader_ip": leader_ip, "follower_ip": follower_ip, "settings": settings}
-        name = f"leader UR5e {leader_ip}"
-        return _in_driver_process(
-            name, leader_ip, UrRtdeLeaderArm, kwargs, settings.process, settings.max_cycle_gap_s
-        )
+
+def _twin_leader(
+    task: str, twin_id: str, seed: int, follower_ip: str, leader_ip: str, leader: LeaderSettings
+) -> LeaderArm:
     from wrench_act.sim.leader_arm import TwinLeaderArm
 
     return TwinLeaderArm(task, twin_id=twin_id, seed=seed)
 
 
-VR_BACKENDS = ("twin", "webxr")
+def _ur_rtde_leader(
+    task: str, twin_id: str, seed: int, follower_ip: str, leader_ip: str, leader: LeaderSettings
+) -> LeaderArm:
+    from wrench_act.drivers.driver_process import LeaderDriverProcess
+    from wrench_act.drivers.ur_rtde_leader import UrRtdeLeaderArm
+
+    kwargs = {"leader_ip": leader_ip, "follower_ip": follower_ip, "settings": leader}
+    return _in_driver_process(
+        LeaderDriverProcess,
+        f"leader UR5e {leader_ip}",
+        leader_ip,
+        UrRtdeLeaderArm,
+        kwargs,
+        leader.process,
+        leader.max_cycle_gap_s,
+    )
 
 
-def make_vr_controller_backend(config: "UR5eVRPoseConfig"):
-    """The VR pose source: the twin's scripted person pointing a controller, or a real one over WebXR."""
-    if config.backend not in VR_BACKENDS:
-        raise ValueError(f"ur5e_vr_pose backend {config.backend!r} is not available; available: {list(VR_BACKENDS)}")
-    if config.backend == "webxr":
+LEADER_BUILDERS: dict[Backend, Callable[..., LeaderArm]] = {"twin": _twin_leader, "ur_rtde": _ur_rtde_leader}
+
+
+VR_BACKENDS: tuple[VRBackend, ...] = ("twin", "webxr")
+
+
+def make_vr_controller_backend(
+    backend: VRBackend,
+    *,
+    task: str,
+    seed: int,
+    twin_id: str,
+    follower_backend: Backend,
+    follower_ip: str,
+    webxr: "WebXRSettings",
+):
+    """The VR pose source: the twin's scripted person pointing a controller, or a real one over WebXR whose target
+    starts at the follower's pose (read from the twin `twin_id` or the real follower at `follower_ip`)."""
+    if backend not in VR_BACKENDS:
+        raise ValueError(f"ur5e_vr_pose backend {backend!r} is not available; available: {list(VR_BACKENDS)}")
+    if backend == "webxr":
         from functools import partial
 
-        from wrench_act.drivers.webxr_controller import WebXRController, twin_follower_pose, ur_rtde_follower_pose
+        from wrench_act.drivers.webxr_controller import WebXRController, ur_rtde_follower_pose
 
-        check_backend(config.follower_backend)
-        if config.follower_backend == "ur_rtde":
-            follower = partial(ur_rtde_follower_pose, config.follower_ip)
+        check_backend(follower_backend)
+        if follower_backend == "ur_rtde":
+            follower = partial(ur_rtde_follower_pose, follower_ip)
         else:
-            follower = partial(twin_follower_pose, config.twin_id)
-        return WebXRController(config.webxr, follower)
+            follower = partial(_twin_follower_pose, twin_id)
+        return WebXRController(webxr, follower)
     from wrench_act.sim.vr_controller import TwinVRController
 
-    return TwinVRController(config.task, twin_id=config.twin_id, seed=config.seed)
+    return TwinVRController(task, twin_id=twin_id, seed=seed)
+
+
+def _twin_follower_pose(twin_id: str):
+    """Where the twin follower paired under `twin_id` is, for the WebXR controller (`FollowerPose`)."""
+    from wrench_act.drivers.webxr_controller import FollowerPose
+    from wrench_act.sim import registry
+
+    def follower():
+        return registry.find_follower(twin_id)
+
+    return FollowerPose(
+        tcp_pose=lambda: follower().read_state().tcp_pose, episode=lambda: follower().twin.episode_index
+    )

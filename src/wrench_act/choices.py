@@ -1,7 +1,7 @@
 """The closed sets a config field can take, as `Literal` types: draccus then checks a value on the command line
 and lists the choices in `--help` and in its error (`tests/test_choices.py` keeps them equal to the code's)."""
 
-from typing import Literal
+from typing import Literal, get_args
 
 # Where an arm runs: the MuJoCo twin, or the real UR5e through the ur_rtde wheel (`backends.py`).
 Backend = Literal["twin", "ur_rtde"]
@@ -15,3 +15,9 @@ TaskName = Literal[
 ]
 # How the twin's simulated time advances (`sim/config_twin.py`).
 TwinClock = Literal["lockstep", "wall"]
+
+
+def check_backend(backend: str) -> None:
+    """Refuse an arm backend that is not one of `Backend`'s (a config built in Python bypasses draccus's check)."""
+    if backend not in get_args(Backend):
+        raise ValueError(f"unknown arm backend {backend!r}; available: {list(get_args(Backend))}")

@@ -1,5 +1,5 @@
-"""The small force-mode arm interface that the twin and the ur_rtde driver implement."""
+"""The arm roles the robot and teleoperator classes use, whatever backend (twin or real UR5e) runs them."""
 
-from wrench_act.arm.interface import ArmState, ForceModeArm, ForceModeSettings
+from wrench_act.arm.interface import ArmState, FollowerArm, ForceModeSettings, LeaderArm, ResettableScene
 
-__all__ = ["ArmState", "ForceModeArm", "ForceModeSettings"]
+__all__ = ["ArmState", "FollowerArm", "ForceModeSettings", "LeaderArm", "ResettableScene"]

@@ -45,14 +45,15 @@ class ArmState:
 
 
 @runtime_checkable
-class ForceModeArm(Protocol):
-    """A UR5e-like arm: force mode for the follower, pose servoing for the leader."""
+class FollowerArm(Protocol):
+    """A follower UR5e in force mode: it holds a wrench (or, for the pose baseline, a pose) target and runs the
+    force-mode law on it every cycle."""
 
     @property
     def is_connected(self) -> bool: ...
 
     def connect(self) -> None:
-        """Open the connection and, for a follower, enter force mode holding zero wrench."""
+        """Open the connection and enter force mode holding zero wrench."""
 
     def read_state(self) -> ArmState:
         """The latest state."""
@@ -69,11 +70,43 @@ class ForceModeArm(Protocol):
     def clear_target(self) -> None:
         """Drop the held target: from the next cycle force mode holds zero wrench, damped to rest."""
 
-    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
-        """Track a TCP pose (6,) (the leader mirroring the follower)."""
-
     def stop(self) -> None:
-        """Leave force mode / servoing and bring the arm to rest."""
+        """Leave force mode and bring the arm to rest."""
 
     def disconnect(self) -> None:
         """`stop()` and close the connection."""
+
+
+@runtime_checkable
+class LeaderArm(Protocol):
+    """A leader UR5e: a person pushes its F/T handle, and it is servoed to mirror the follower's pose."""
+
+    @property
+    def is_connected(self) -> bool: ...
+
+    def connect(self) -> None:
+        """Open the connection and move to the follower's pose, ready to mirror it."""
+
+    def read_follower_state(self) -> ArmState:
+        """The follower's state, read by the leader from the follower's controller (the pose to mirror)."""
+
+    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
+        """Track a TCP pose (6,) (the leader mirroring the follower)."""
+
+    def read_state(self) -> ArmState:
+        """The leader's state; its `tcp_wrench` is the operator's handle wrench as the follower's action."""
+
+    def stop(self) -> None:
+        """Stop servoing and bring the arm to rest."""
+
+    def disconnect(self) -> None:
+        """`stop()` and close the connection."""
+
+
+@runtime_checkable
+class ResettableScene(Protocol):
+    """Optional follower capability: the backend sets up the next episode's scene itself. The twin has it; a real
+    arm does not (a person resets its scene)."""
+
+    def reset_scene(self, seed: int | None) -> None:
+        """A new scene from `seed` (None: the next one), force mode re-entered at rest holding zero wrench."""

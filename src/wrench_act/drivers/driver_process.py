@@ -21,24 +21,21 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from multiprocessing.connection import Connection, Pipe
 from typing import Any
 
 import numpy as np
 
 from wrench_act.arm.interface import ArmState
+from wrench_act.drivers.config_ur_rtde import DriverProcessSettings
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, SafetyFaultError, WrenchActError
 
 logger = logging.getLogger(__name__)
 
-# Set in the driver process's environment: `wrench_act/__init__` then skips registering LeRobot types (and
-# importing torch and MuJoCo), which the driver does not need; the process starts in ~0.5 s instead of ~6 s.
-DRIVER_PROCESS_ENV = "WRENCH_ACT_DRIVER_PROCESS"
 _LOG_LEVEL_ENV = "WRENCH_ACT_DRIVER_LOG_LEVEL"
 # The sequence number of the message a driver process sends, unasked, as it exits after a lost link.
 LAST_WORDS = 0
-# The calls the driver process answers: the `ForceModeArm` interface and the leader's reading of its follower.
+# The calls a driver process answers: the `FollowerArm` and `LeaderArm` roles.
 CALLS = frozenset(
     {
         "connect",
@@ -54,24 +51,9 @@ CALLS = frozenset(
 )
 
 
-@dataclass
-class DriverProcessSettings:
-    """Whether and how a real arm's driver runs in its own process; times in s."""
-
-    # False runs the driver thread inside the calling process (for a debugger); a ur_rtde crash then ends it.
-    enabled: bool = True
-    # Bound on connect: RTDE handshake, ur_rtde's script upload (it waits up to 5 s), gripper activation.
-    connect_timeout_s: float = 30.0
-    # Bound on stop and disconnect (force mode ends, the arm comes to rest, the script stops); then it is killed.
-    exit_timeout_s: float = 5.0
-
-    def __post_init__(self) -> None:
-        if min(self.connect_timeout_s, self.exit_timeout_s) <= 0.0:
-            raise ValueError("driver process timeouts must be positive")
-
-
 class DriverProcess:
-    """A `ForceModeArm` whose driver runs in a child process, built there by `factory(**kwargs)`.
+    """An arm whose driver runs in a child process, built there by `factory(**kwargs)`; the two subclasses below
+    expose one role each.
 
     `factory` and `kwargs` must pickle (a module-level function and config dataclasses). `reply_timeout_s` bounds an
     ordinary call (the driver's dead-man limit); the settings bound connect and stop/disconnect, which wait on the
@@ -142,7 +124,6 @@ class DriverProcess:
         host_end, child_end = Pipe(duplex=True)
         env = {
             **os.environ,
-            DRIVER_PROCESS_ENV: "1",
             _LOG_LEVEL_ENV: str(logging.getLogger().getEffectiveLevel()),
             # This process's import path, so the child runs the same copy of the package (checkout or wheel).
             "PYTHONPATH": os.pathsep.join(p for p in sys.path if p),
@@ -252,13 +233,16 @@ class DriverProcess:
         logger.error("%s", self._dead)
         raise self._dead
 
-    # ------------------------------------------------------------------------------- ForceModeArm
     def read_state(self) -> ArmState:
         return self._call("read_state")
 
-    def read_follower_state(self) -> ArmState:
-        """The leader driver's reading of the follower controller (bilateral leader only)."""
-        return self._call("read_follower_state")
+    def stop(self) -> None:
+        if self._proc is not None and self._dead is None:
+            self._call("stop", timeout_s=self.stop_timeout_s)
+
+
+class FollowerDriverProcess(DriverProcess):
+    """A `FollowerArm` whose driver runs in a child process."""
 
     def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
         return self._call("command_wrench", np.asarray(wrench), gripper_pos)
@@ -269,12 +253,15 @@ class DriverProcess:
     def clear_target(self) -> None:
         self._call("clear_target")
 
+
+class LeaderDriverProcess(DriverProcess):
+    """A `LeaderArm` whose driver runs in a child process."""
+
+    def read_follower_state(self) -> ArmState:
+        return self._call("read_follower_state")
+
     def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
         self._call("servo_to_pose", np.asarray(tcp_pose))
-
-    def stop(self) -> None:
-        if self._proc is not None and self._dead is None:
-            self._call("stop", timeout_s=self.stop_timeout_s)
 
 
 # ------------------------------------------------------------------------------------- the child's side

@@ -22,13 +22,12 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from wrench_act.arm.interface import ArmState, ForceModeSettings
 from wrench_act.control.command_loop import CommandLoop
-from wrench_act.drivers.driver_process import DriverProcessSettings
+from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.drivers.ur_rtde_stop import disconnect_interfaces, stop_control_script
 from wrench_act.errors import (
     ArmConnectionLostError,
@@ -49,52 +48,6 @@ SILENT_CYCLES_BEFORE_HOLD = 1.5
 FRAME_TYPE_NOT_TRANSFORMED = 2
 BASE_FRAME = [0.0] * 6
 ALL_COMPLIANT = [1] * 6
-
-
-@dataclass
-class UrRtdeSettings:
-    """How the driver talks to the controller; units in the names."""
-
-    # Driver loop and RTDE stream frequency (Hz); e-Series runs 500 Hz.
-    frequency_hz: float = 500.0
-    # Controller-side watchdog (setWatchdog): the program stops, ending force mode, if the host sends nothing for
-    # 1 / this (Hz). 10 Hz: a dead host leaves the last wrench on for at most 0.1 s, < 1 cm at the speed limits.
-    controller_watchdog_hz: float = 10.0
-    # Host-side dead-man: a driver cycle that starts this long after the previous one is a fault (s). With the
-    # controller watchdog above, the arm never runs on a command older than 0.1 s. This 2-core VM stalls a bare
-    # 2 ms sleep loop by up to 30-90 ms; on a PREEMPT_RT lab PC lower both (e.g. 0.02 s and 50 Hz).
-    max_cycle_gap_s: float = 0.1
-    # The controller's stream is stale when its timestamp has not advanced for this long (s).
-    max_stream_age_s: float = 0.1
-    # zeroFtSensor only if the tool is untouched: |F| (N) and |v| (m/s) below these, else connect fails.
-    zero_ft_max_force_n: float = 5.0
-    zero_ft_max_speed_m_s: float = 0.005
-    # Payload set on connect (kg, m in the flange frame); None keeps the controller's and logs it.
-    payload_mass_kg: float | None = None
-    payload_cog_m: tuple[float, float, float] | None = None
-    # TCP in the flange frame (m, rotation vector rad), checked on connect and set if it differs by more than
-    # 1 mm / 0.01 rad; None keeps the controller's. The observation's pose and F/T are at this TCP.
-    tcp_offset: tuple[float, float, float, float, float, float] | None = None
-    # Registers 24..47 instead of 0..23 (when a fieldbus or another RTDE client uses the lower ones).
-    upper_range_registers: bool = False
-    # Pace the loop with ur_rtde's waitPeriod (sleep, then busy-wait the last part: precise, but it keeps a core
-    # busy) or with a plain sleep (for machines with few cores, where the busy-wait starves the other threads).
-    busy_wait_pacing: bool = True
-    # Diagnostics: write the driver loop's cycle timing (period median, p99, max, missed cycles) here as JSON when
-    # the arm disconnects (benchmarks/bench_driver_loop.py). None: nothing is recorded.
-    timing_log_path: str | None = None
-    # Time to wait for the arm to come to rest after forceModeStop before the script is stopped (s).
-    stop_timeout_s: float = 2.0
-    # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
-    process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
-
-    def __post_init__(self) -> None:
-        if not 1.0 <= self.frequency_hz <= 500.0:
-            raise ValueError(f"frequency_hz must lie in [1, 500], got {self.frequency_hz}")
-        if self.controller_watchdog_hz <= 0.0:
-            raise ValueError(f"controller_watchdog_hz must be positive, got {self.controller_watchdog_hz}")
-        if self.max_cycle_gap_s <= 1.0 / self.frequency_hz:
-            raise ValueError(f"max_cycle_gap_s ({self.max_cycle_gap_s}) must exceed one period")
 
 
 def _import_rtde():
@@ -462,9 +415,6 @@ class UrRtdeFollowerArm:
     def clear_target(self) -> None:
         with self._lock:
             self.loop.clear()
-
-    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
-        raise NotImplementedError("the follower runs force mode; pose servoing is the leader's job")
 
     def stop(self) -> None:
         """Zero target, end the driver loop, then forceModeStop and stopScript."""

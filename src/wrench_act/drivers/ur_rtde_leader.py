@@ -20,12 +20,11 @@ bit (`gripper_input_bit`, default the tool digital input 0): held = close.
 import logging
 import threading
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from wrench_act.arm.interface import ArmState
-from wrench_act.drivers.driver_process import DriverProcessSettings
+from wrench_act.drivers.config_ur_rtde import LeaderSettings
 from wrench_act.drivers.netft import NetFTConfig, NetFTReader
 from wrench_act.drivers.ur_rtde_arm import (
     ROBOT_MODE_RUNNING,
@@ -40,53 +39,6 @@ from wrench_act.spatial import cross3, rotvec_to_matrix, unwrap_rotvec
 logger = logging.getLogger(__name__)
 
 RUNTIME_PLAYING = 2
-
-
-@dataclass
-class LeaderSettings:
-    """The leader arm, its handle and how its wrench becomes the follower's action; units in the names."""
-
-    # The handle's Net F/T (Axia80); None: the leader controller's address (as the fake serves it).
-    sensor_ip: str | None = None
-    sensor_port: int = 49152
-    counts_per_force: float = 1_000_000.0
-    counts_per_torque: float = 1_000_000.0
-    sensor_stale_after_s: float = 0.1  # as the arm drivers' dead-man: 5 control steps at 50 Hz
-    # Sensor frame in the leader TCP frame: origin (m) and rotation vector (rad). The defaults are the twin's
-    # geometry: the sensor on the flange, the TCP 0.165 m further along the tool axis, axes aligned.
-    sensor_position_in_tcp_m: tuple[float, float, float] = (0.0, 0.0, -0.165)
-    sensor_rotvec_in_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    # Rotation from the leader's base frame to the follower's (rad); zero when both arms are mounted alike.
-    leader_to_follower_rotvec: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    # Below these the hand is taken as resting on the handle (N, Nm); above, the excess passes.
-    force_deadband_n: float = 0.3
-    torque_deadband_nm: float = 0.02
-    force_scale: float = 1.0
-    torque_scale: float = 1.0
-    # servoL at 500 Hz: lookahead (s) in [0.03, 0.2], gain in [100, 2000] (ur_rtde's real-time guide: 0.1, 600).
-    servo_lookahead_s: float = 0.1
-    servo_gain: float = 300.0
-    # The slow moveL to the follower's pose before mirroring starts (m/s, m/s^2).
-    approach_speed_m_s: float = 0.05
-    approach_acceleration_m_s2: float = 0.5
-    # Gripper command: a bit of actual_digital_input_bits (16 = tool digital input 0), held = close.
-    gripper_input_bit: int = 16
-    frequency_hz: float = 500.0
-    max_cycle_gap_s: float = 0.1
-    # The leader controller's watchdog (setWatchdog): its program stops if servoL stops for 1 / this (Hz).
-    controller_watchdog_hz: float = 10.0
-    # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
-    process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
-
-    def __post_init__(self) -> None:
-        if not 0.03 <= self.servo_lookahead_s <= 0.2:
-            raise ValueError(f"servo_lookahead_s must lie in [0.03, 0.2] s, got {self.servo_lookahead_s}")
-        if not 100.0 <= self.servo_gain <= 2000.0:
-            raise ValueError(f"servo_gain must lie in [100, 2000], got {self.servo_gain}")
-        if min(self.force_deadband_n, self.torque_deadband_nm) < 0.0:
-            raise ValueError("deadbands must be non-negative")
-        if not 0 <= self.gripper_input_bit < 64:
-            raise ValueError(f"gripper_input_bit must lie in 0..63, got {self.gripper_input_bit}")
 
 
 def _deadband(v: np.ndarray, width: float) -> np.ndarray:
@@ -250,15 +202,6 @@ class UrRtdeLeaderArm:
             tcp_wrench=handle_wrench_to_follower(sample.wrench_sensor, pose, self.settings),
             gripper_pos=1.0 if bits >> self.settings.gripper_input_bit & 1 else 0.0,
         )
-
-    def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
-        raise NotImplementedError("the leader is moved by its operator and servoed to the follower")
-
-    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
-        raise NotImplementedError("the leader is servoed to the follower; it takes no pose actions")
-
-    def clear_target(self) -> None:
-        """Nothing is held: the leader only mirrors the follower."""
 
     def _stop_controller(self) -> None:
         """servoStop and stopScript if the link is up (with it gone ur_rtde would reconnect inside the call)."""

@@ -57,17 +57,6 @@ class FollowerPose:
     close: Callable[[], None] = lambda: None
 
 
-def twin_follower_pose(twin_id: str) -> FollowerPose:
-    from wrench_act.sim import registry
-
-    def follower():
-        return registry.find_follower(twin_id)
-
-    return FollowerPose(
-        tcp_pose=lambda: follower().read_state().tcp_pose, episode=lambda: follower().twin.episode_index
-    )
-
-
 def ur_rtde_follower_pose(follower_ip: str) -> FollowerPose:
     import rtde_receive
 

@@ -6,13 +6,8 @@ import gymnasium as gym
 from lerobot.configs.types import FeatureType, PolicyFeature
 from lerobot.envs.configs import EnvConfig
 
-from wrench_act.arm.interface import ForceModeSettings
-from wrench_act.choices import ActionSpace
-from wrench_act.control.impedance import ImpedanceGains
-from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.features import CAMERA_NAMES, ORACLE_STATE_FEATURE, STATE_NAMES, action_names
-from wrench_act.safety import SafetyLimits
-from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.follower_settings import FollowerSettings
 from wrench_act.sim.tasks import TASKS
 
 ENV_TYPE = "wrench_act_sim"
@@ -20,33 +15,25 @@ ENV_TYPE = "wrench_act_sim"
 
 @EnvConfig.register_subclass(ENV_TYPE)
 @dataclass
-class WrenchActSimEnvConfig(EnvConfig):
+class WrenchActSimEnvConfig(FollowerSettings, EnvConfig):
     """Observations are exactly `ur5e_follower`'s dataset features; the action is its 7-D action: the wrench
     (`action_space="wrench"`, default) or a TCP pose executed by the impedance law (`action_space="pose"`).
 
-    Camera sizes must match the dataset the policy was trained on (`--env.camera_height/width`).
+    The follower's settings (`FollowerSettings`: force mode, safety, wrench law, impedance, twin physics) are the
+    robot's, under the same names. Camera sizes must match the dataset the policy was trained on (`--env.camera_height/width`).
 
     The env is stepped once per 50 Hz control period and waits for the policy. How often the policy is queried
     is the policy's choice (its `select_action` owns the action queue): for `wrench_act`, `--policy.inference_hz`,
     `--policy.inference_latency_s`, `--policy.n_action_steps` and `--policy.temporal_ensemble_coeff`.
     """
 
-    task: str | None = "peg_insertion"
     fps: int = 50
-    action_space: ActionSpace = "wrench"
-    camera_height: int = 240
-    camera_width: int = 320
     # Camera whose image `render()` returns for lerobot-eval's videos.
     render_camera: str = "side"
     # Episode step limit; None uses the task's time limit (15 s for peg insertion, 750 steps at 50 Hz).
     episode_length: int | None = None
     # Append one JSON line per finished episode here (success, 99th-percentile contact force, ...); "" = off.
     episode_log: str = ""
-    force_mode: ForceModeSettings = field(default_factory=ForceModeSettings)
-    safety: SafetyLimits = field(default_factory=SafetyLimits)
-    wrench_law: WrenchLawGains = field(default_factory=WrenchLawGains)
-    impedance: ImpedanceGains = field(default_factory=ImpedanceGains)
-    twin_physics: TwinPhysics = field(default_factory=TwinPhysics)
     # Oracle perception, never a default: also observe `environment_state`, the task's object positions from the
     # simulator (LeRobot's `observation.environment_state`), for a policy trained on `--oracle-state` data.
     oracle_state: bool = False

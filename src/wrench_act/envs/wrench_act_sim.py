@@ -8,10 +8,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from wrench_act.backends import make_follower_backend
 from wrench_act.envs.config_wrench_act_sim import WrenchActSimEnvConfig
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, action_names
 from wrench_act.observation import state_vector
-from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.follower_arm import TwinFollowerArm
 from wrench_act.stats import force_percentile
 
@@ -40,22 +40,9 @@ class WrenchActSimEnv(gym.Env):
             self.observation_space["environment_state"] = gym.spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
         self._action_names = action_names(config.action_space)
         self.action_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(self._action_names),), dtype=np.float32)
-        twin_config = TwinConfig(
-            task=config.task,
-            seed=0,
-            image_height=h,
-            image_width=w,
-            force_mode=config.force_mode,
-            physics=config.twin_physics,
-        )
-        self._arm = TwinFollowerArm(
-            twin_config,
-            config.safety,
-            config.wrench_law,
-            twin_id=f"env-{id(self)}",
-            action_space=config.action_space,
-            impedance=config.impedance,
-        )
+        arm, self._cameras = make_follower_backend("twin", config, twin_id=f"env-{id(self)}")
+        assert isinstance(arm, TwinFollowerArm)
+        self._arm = arm
         self._arm.connect()
         self.task_description = self._arm.twin.task.description
         self.task = self._arm.twin.task.description
@@ -68,7 +55,7 @@ class WrenchActSimEnv(gym.Env):
     def _observation(self) -> dict:
         state = self._arm.read_state()
         self._force_norms.append(float(np.linalg.norm(state.tcp_wrench[:3])))
-        pixels = {cam: self._arm.twin.render(cam) for cam in CAMERA_NAMES}
+        pixels = {name: camera.read() for name, camera in self._cameras.items()}
         obs = {"agent_pos": state_vector(state), "pixels": pixels}
         if self.config.oracle_state:
             twin = self._arm.twin
@@ -80,7 +67,7 @@ class WrenchActSimEnv(gym.Env):
         if seed is None:
             seed = int(self.np_random.integers(0, 2**31 - 1))
         self._seed = seed
-        self._arm.reset_episode(seed)
+        self._arm.reset_scene(seed)
         self._force_norms, self._steps, self._success = [], 0, False
         self._t0 = time.perf_counter()
         return self._observation(), {"is_success": False}
@@ -126,7 +113,7 @@ class WrenchActSimEnv(gym.Env):
         return summary
 
     def render(self) -> np.ndarray:
-        return self._arm.twin.render(self.config.render_camera)
+        return self._cameras[self.config.render_camera].read()
 
     def close(self) -> None:
         if self._arm.is_connected:

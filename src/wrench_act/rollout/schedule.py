@@ -28,6 +28,8 @@ from typing import Any, Literal
 
 import numpy as np
 
+from wrench_act.inference_rate import is_inference_step
+
 logger = logging.getLogger(__name__)
 
 ScheduleMode = Literal["sync", "ensemble", "async"]
@@ -71,13 +73,6 @@ class InferenceSchedule:
     @property
     def period_s(self) -> float:
         return 1.0 / self.control_hz
-
-
-def is_inference_step(step: int, inference_hz: float, control_hz: float) -> bool:
-    """Whether control step `step` (0, 1, ...) queries the policy: exactly `inference_hz` queries per second,
-    spread as evenly as whole steps allow (step 0 always queries)."""
-    ratio = inference_hz / control_hz
-    return step == 0 or math.floor(step * ratio + 1e-9) > math.floor((step - 1) * ratio + 1e-9)
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """`wrench-act-demo`: the main job on the twin, from nothing to an evaluated policy of one task.
 
 Every stage's settings come from the task's learning recipe (`configs/learning_recipes.json`,
-`wrench_act.learning_recipe`); an argument given on the command line replaces the recipe's value.
+`wrench_act.scripts.learning_recipe`); an argument given on the command line replaces the recipe's value.
 `--policy-style bilateral` (default) trains the bilateral wrench policy (BW) on wrench actions,
 `--policy-style vr` the VR pose policy (VP) on pose actions, with the same recipe.
 
@@ -28,15 +28,15 @@ import time
 from pathlib import Path
 
 from wrench_act.features import action_names
-from wrench_act.learning_recipe import (
+from wrench_act.scripts.cli_args import InputError, run
+from wrench_act.scripts.generate import SHARD_SEED_STRIDE, GenerateConfig, generate, generate_sharded
+from wrench_act.scripts.learning_recipe import (
     BACKBONE_STARTS,
     LearningRecipe,
     differences_from_default,
     recipe_for,
     shared_backbone_spec,
 )
-from wrench_act.scripts.cli_args import InputError, run
-from wrench_act.scripts.generate import SHARD_SEED_STRIDE, GenerateConfig, generate, generate_sharded
 from wrench_act.stats import wilson_interval
 
 BIN = Path(sys.executable).parent
@@ -305,7 +305,7 @@ def demo(args: argparse.Namespace) -> None:
 def _backbone_stage(args: argparse.Namespace, out: Path, repo_id: str, dataset_root: Path) -> Path | None:
     """The weights the policy's backbone starts from (None: random), and `args.backbone_record` saying which."""
     if args.backbone == "shared":
-        from wrench_act.policies.wrench_act.shared_backbone import backbone_path, ensure_shared_backbone
+        from wrench_act.scripts.shared_backbone import backbone_path, ensure_shared_backbone
 
         spec = shared_backbone_spec(args.recipes)
         path = backbone_path(spec)

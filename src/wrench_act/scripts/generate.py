@@ -147,7 +147,7 @@ def _run_episode(
     """One attempt from a fresh scene; frames go to the dataset buffer. Returns the attempt's record."""
     from lerobot.utils.feature_utils import build_dataset_frame
 
-    robot.arm.reset_episode(seed)
+    robot.reset_scene(seed)
     twin = robot.arm.twin
     description = twin.task.description
     max_steps = round(twin.task.time_limit_s * cfg.fps)

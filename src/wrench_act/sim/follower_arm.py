@@ -1,4 +1,4 @@
-"""The twin as a `ForceModeArm`: force mode on the simulated follower UR5e.
+"""The twin as a `FollowerArm` that can reset its own scene: force mode on the simulated follower UR5e.
 
 Lockstep clock (default): each `command_wrench` holds the new target for one control period (10 force-mode
 cycles at 500 Hz) and advances the simulation by that much, so a 50 Hz caller sees simulated time advance 20 ms per
@@ -57,7 +57,7 @@ class TwinFollowerArm:
 
     def connect(self) -> None:
         self.twin = Ur5eTwin(self.config)
-        self.reset_episode(self.config.seed)
+        self.reset_scene(self.config.seed)
         registry.register_follower(self.twin_id, self)
         self._announcements.install()
 
@@ -78,7 +78,7 @@ class TwinFollowerArm:
             )
         return self.twin
 
-    def reset_episode(self, seed: int | None = None) -> None:
+    def reset_scene(self, seed: int | None = None) -> None:
         """New episode: the scene is re-randomised and force mode re-entered at rest holding zero wrench."""
         twin = self._require()
         twin.reset(seed)
@@ -101,7 +101,7 @@ class TwinFollowerArm:
                 and time.monotonic() - self._last_command_wall_s > physics.scene_reset_gap_s
             )
             if announced or paused:
-                self.reset_episode(self.config.seed + twin.episode_index + 1)
+                self.reset_scene(self.config.seed + twin.episode_index + 1)
         self._follow_wall_clock()
         twin.forward()
         pose = twin.tcp_pose()
@@ -157,15 +157,16 @@ class TwinFollowerArm:
     def clear_target(self) -> None:
         self.loop.clear()
 
+    def render(self, camera: str) -> np.ndarray:
+        """Camera `camera`'s image of the scene now (RGB uint8, image_height x image_width x 3)."""
+        return self._require().render(camera)
+
     def advance(self, duration_s: float) -> None:
         """Let `duration_s` of simulated time pass, the force-mode loop running on whatever target is held."""
         twin = self._require()
         for _ in range(round(duration_s / self.config.physics.inner_period_s)):
             twin.step(self.loop.tick)
         self._total_time_s += duration_s
-
-    def servo_to_pose(self, tcp_pose: np.ndarray) -> None:
-        raise NotImplementedError("the follower runs force mode; pose servoing is the leader's job")
 
     def stop(self) -> None:
         """Leave force mode: zero target and let the damping bring the arm to rest (as forceModeStop + stopl)."""

@@ -17,7 +17,7 @@ SENSOR_NOISE_SEED_OFFSET = 7919
 
 
 class TwinLeaderArm:
-    """Simulated leader arm with a scripted person on its handle."""
+    """Simulated leader arm (a `LeaderArm`) with a scripted person on its handle."""
 
     def __init__(self, task: str, twin_id: str = "default", seed: int = 0, ft_noise_force_n: float = 0.05) -> None:
         self.task = task
@@ -83,19 +83,8 @@ class TwinLeaderArm:
             gripper_pos=gripper,
         )
 
-    def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
-        raise NotImplementedError(
-            "the leader is moved by its operator and servoed to the follower, not force-commanded"
-        )
-
-    def command_pose(self, tcp_pose: np.ndarray, gripper_pos: float) -> np.ndarray:
-        raise NotImplementedError("the leader is servoed to the follower; it takes no pose actions")
-
-    def clear_target(self) -> None:
-        """Nothing is held: the leader only mirrors the follower."""
-
     def stop(self) -> None:
-        pass
+        """The simulated leader holds no motion of its own: nothing to stop."""
 
     def disconnect(self) -> None:
         registry.unregister_operator(self.twin_id)

@@ -18,7 +18,7 @@ from collections import deque
 
 from torch import Tensor
 
-from wrench_act.rollout.schedule import is_inference_step
+from wrench_act.inference_rate import is_inference_step
 
 
 def latency_steps(latency_s: float, fps: int) -> int:

@@ -8,7 +8,8 @@ import numpy as np
 from lerobot.robots.robot import Robot
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
-from wrench_act.backends import FollowerBackendSpec, make_follower_backend
+from wrench_act.arm.interface import FollowerArm, ResettableScene
+from wrench_act.backends import make_follower_backend
 from wrench_act.errors import InvalidWrenchError
 from wrench_act.features import GRIPPER_NAME, action_features, action_names, camera_features, state_features
 from wrench_act.observation import state_dict
@@ -26,7 +27,7 @@ class UR5eFollower(Robot):
     def __init__(self, config: UR5eFollowerConfig) -> None:
         super().__init__(config)
         self.config = config
-        self.arm = None
+        self.arm: FollowerArm | None = None
         self.cameras: dict[str, Any] = {}
 
     @cached_property
@@ -49,25 +50,7 @@ class UR5eFollower(Robot):
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
         c = self.config
-        spec = FollowerBackendSpec(
-            backend=c.backend,
-            task=c.task,
-            seed=c.seed,
-            camera_height=c.camera_height,
-            camera_width=c.camera_width,
-            twin_id=c.twin_id,
-            force_mode=c.force_mode,
-            safety=c.safety,
-            wrench_law=c.wrench_law,
-            twin_physics=c.twin_physics,
-            robot_ip=c.robot_ip,
-            action_space=c.action_space,
-            impedance=c.impedance,
-            ur_rtde=c.ur_rtde,
-            robotiq_port=c.robotiq_port,
-            cameras=c.cameras,
-        )
-        self.arm, self.cameras = make_follower_backend(spec)
+        self.arm, self.cameras = make_follower_backend(c.backend, c, seed=c.seed, twin_id=c.twin_id, real=c)
         self.arm.connect()
         try:
             for camera in self.cameras.values():
@@ -83,7 +66,7 @@ class UR5eFollower(Robot):
     def configure(self) -> None:
         """Force-mode settings are applied on connect."""
 
-    def _require(self):
+    def _require(self) -> FollowerArm:
         if not self.is_connected:
             raise DeviceNotConnectedError(f"{self} is not connected. Run `.connect()` first.")
         return self.arm
@@ -123,10 +106,10 @@ class UR5eFollower(Robot):
     def reset_scene(self, seed: int) -> bool:
         """A new scene for the next episode where the backend can make one (the twin: scene `seed`, force mode
         re-entered at rest); False on a real arm, whose scene a person resets."""
-        reset = getattr(self._require(), "reset_episode", None)
-        if reset is None:
+        arm = self._require()
+        if not isinstance(arm, ResettableScene):
             return False
-        reset(seed)
+        arm.reset_scene(seed)
         return True
 
     def _parse_action(self, action: dict[str, Any]) -> tuple[np.ndarray, float]:

@@ -4,8 +4,8 @@ from dataclasses import dataclass, field
 
 from lerobot.teleoperators.config import TeleoperatorConfig
 
-from wrench_act.choices import Backend, TaskName
-from wrench_act.drivers.ur_rtde_leader import LeaderSettings
+from wrench_act.choices import Backend, TaskName, check_backend
+from wrench_act.drivers.config_ur_rtde import LeaderSettings
 
 
 @TeleoperatorConfig.register_subclass("ur5e_bilateral_leader")
@@ -26,6 +26,4 @@ class UR5eBilateralLeaderConfig(TeleoperatorConfig):
     twin_id: str = "default"
 
     def __post_init__(self) -> None:
-        from wrench_act.backends import check_backend
-
         check_backend(self.backend)

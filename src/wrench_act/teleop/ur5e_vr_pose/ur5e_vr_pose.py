@@ -46,7 +46,16 @@ class UR5eVRPose(Teleoperator):
     def connect(self, calibrate: bool = True) -> None:
         if self.is_connected:
             raise DeviceAlreadyConnectedError(f"{self} is already connected")
-        self.controller = make_vr_controller_backend(self.config)
+        c = self.config
+        self.controller = make_vr_controller_backend(
+            c.backend,
+            task=c.task,
+            seed=c.seed,
+            twin_id=c.twin_id,
+            follower_backend=c.follower_backend,
+            follower_ip=c.follower_ip,
+            webxr=c.webxr,
+        )
         self.controller.connect()
         if self.config.backend == "webxr":
             if not self.is_calibrated and calibrate:

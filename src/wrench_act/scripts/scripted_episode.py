@@ -48,7 +48,8 @@ def run_scripted_episode(
     twin = robot.arm.twin
     forces, success = [], False
     try:
-        for _ in range(round(twin.task.time_limit_s * 50)):
+        control_hz = 1.0 / robot.config.twin_physics.control_period_s
+        for _ in range(round(twin.task.time_limit_s * control_hz)):
             obs = robot.get_observation()
             forces.append(float(np.linalg.norm([obs["ft.fx"], obs["ft.fy"], obs["ft.fz"]])))
             robot.send_action(teleop.get_action())

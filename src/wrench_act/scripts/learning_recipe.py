@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wrench_act.package_files import packaged_config
-from wrench_act.policies.wrench_act.shared_backbone import SharedBackboneSpec
+from wrench_act.scripts.shared_backbone import SharedBackboneSpec
 
 RECIPES_FILE = "learning_recipes.json"
 BACKBONE_STARTS = ("shared", "own")

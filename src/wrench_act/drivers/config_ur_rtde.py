@@ -1,0 +1,113 @@
+"""Settings of the real UR5e drivers (data only): the follower's force-mode driver, the leader with its F/T
+handle, and the process each driver runs in. Units are in the field names."""
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class DriverProcessSettings:
+    """Whether and how a real arm's driver runs in its own process; times in s."""
+
+    # False runs the driver thread inside the calling process (for a debugger); a ur_rtde crash then ends it.
+    enabled: bool = True
+    # Bound on connect: RTDE handshake, ur_rtde's script upload (it waits up to 5 s), gripper activation.
+    connect_timeout_s: float = 30.0
+    # Bound on stop and disconnect (force mode ends, the arm comes to rest, the script stops); then it is killed.
+    exit_timeout_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        if min(self.connect_timeout_s, self.exit_timeout_s) <= 0.0:
+            raise ValueError("driver process timeouts must be positive")
+
+
+@dataclass
+class UrRtdeSettings:
+    """How the driver talks to the controller; units in the names."""
+
+    # Driver loop and RTDE stream frequency (Hz); e-Series runs 500 Hz.
+    frequency_hz: float = 500.0
+    # Controller-side watchdog (setWatchdog): the program stops, ending force mode, if the host sends nothing for
+    # 1 / this (Hz). 10 Hz: a dead host leaves the last wrench on for at most 0.1 s, < 1 cm at the speed limits.
+    controller_watchdog_hz: float = 10.0
+    # Host-side dead-man: a driver cycle that starts this long after the previous one is a fault (s). With the
+    # controller watchdog above, the arm never runs on a command older than 0.1 s. This 2-core VM stalls a bare
+    # 2 ms sleep loop by up to 30-90 ms; on a PREEMPT_RT lab PC lower both (e.g. 0.02 s and 50 Hz).
+    max_cycle_gap_s: float = 0.1
+    # The controller's stream is stale when its timestamp has not advanced for this long (s).
+    max_stream_age_s: float = 0.1
+    # zeroFtSensor only if the tool is untouched: |F| (N) and |v| (m/s) below these, else connect fails.
+    zero_ft_max_force_n: float = 5.0
+    zero_ft_max_speed_m_s: float = 0.005
+    # Payload set on connect (kg, m in the flange frame); None keeps the controller's and logs it.
+    payload_mass_kg: float | None = None
+    payload_cog_m: tuple[float, float, float] | None = None
+    # TCP in the flange frame (m, rotation vector rad), checked on connect and set if it differs by more than
+    # 1 mm / 0.01 rad; None keeps the controller's. The observation's pose and F/T are at this TCP.
+    tcp_offset: tuple[float, float, float, float, float, float] | None = None
+    # Registers 24..47 instead of 0..23 (when a fieldbus or another RTDE client uses the lower ones).
+    upper_range_registers: bool = False
+    # Pace the loop with ur_rtde's waitPeriod (sleep, then busy-wait the last part: precise, but it keeps a core
+    # busy) or with a plain sleep (for machines with few cores, where the busy-wait starves the other threads).
+    busy_wait_pacing: bool = True
+    # Diagnostics: write the driver loop's cycle timing (period median, p99, max, missed cycles) here as JSON when
+    # the arm disconnects (benchmarks/bench_driver_loop.py). None: nothing is recorded.
+    timing_log_path: str | None = None
+    # Time to wait for the arm to come to rest after forceModeStop before the script is stopped (s).
+    stop_timeout_s: float = 2.0
+    # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
+    process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
+
+    def __post_init__(self) -> None:
+        if not 1.0 <= self.frequency_hz <= 500.0:
+            raise ValueError(f"frequency_hz must lie in [1, 500], got {self.frequency_hz}")
+        if self.controller_watchdog_hz <= 0.0:
+            raise ValueError(f"controller_watchdog_hz must be positive, got {self.controller_watchdog_hz}")
+        if self.max_cycle_gap_s <= 1.0 / self.frequency_hz:
+            raise ValueError(f"max_cycle_gap_s ({self.max_cycle_gap_s}) must exceed one period")
+
+
+@dataclass
+class LeaderSettings:
+    """The leader arm, its handle and how its wrench becomes the follower's action; units in the names."""
+
+    # The handle's Net F/T (Axia80); None: the leader controller's address (as the fake serves it).
+    sensor_ip: str | None = None
+    sensor_port: int = 49152
+    counts_per_force: float = 1_000_000.0
+    counts_per_torque: float = 1_000_000.0
+    sensor_stale_after_s: float = 0.1  # as the arm drivers' dead-man: 5 control steps at 50 Hz
+    # Sensor frame in the leader TCP frame: origin (m) and rotation vector (rad). The defaults are the twin's
+    # geometry: the sensor on the flange, the TCP 0.165 m further along the tool axis, axes aligned.
+    sensor_position_in_tcp_m: tuple[float, float, float] = (0.0, 0.0, -0.165)
+    sensor_rotvec_in_tcp: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Rotation from the leader's base frame to the follower's (rad); zero when both arms are mounted alike.
+    leader_to_follower_rotvec: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Below these the hand is taken as resting on the handle (N, Nm); above, the excess passes.
+    force_deadband_n: float = 0.3
+    torque_deadband_nm: float = 0.02
+    force_scale: float = 1.0
+    torque_scale: float = 1.0
+    # servoL at 500 Hz: lookahead (s) in [0.03, 0.2], gain in [100, 2000] (ur_rtde's real-time guide: 0.1, 600).
+    servo_lookahead_s: float = 0.1
+    servo_gain: float = 300.0
+    # The slow moveL to the follower's pose before mirroring starts (m/s, m/s^2).
+    approach_speed_m_s: float = 0.05
+    approach_acceleration_m_s2: float = 0.5
+    # Gripper command: a bit of actual_digital_input_bits (16 = tool digital input 0), held = close.
+    gripper_input_bit: int = 16
+    frequency_hz: float = 500.0
+    max_cycle_gap_s: float = 0.1
+    # The leader controller's watchdog (setWatchdog): its program stops if servoL stops for 1 / this (Hz).
+    controller_watchdog_hz: float = 10.0
+    # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
+    process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
+
+    def __post_init__(self) -> None:
+        if not 0.03 <= self.servo_lookahead_s <= 0.2:
+            raise ValueError(f"servo_lookahead_s must lie in [0.03, 0.2] s, got {self.servo_lookahead_s}")
+        if not 100.0 <= self.servo_gain <= 2000.0:
+            raise ValueError(f"servo_gain must lie in [100, 2000], got {self.servo_gain}")
+        if min(self.force_deadband_n, self.torque_deadband_nm) < 0.0:
+            raise ValueError("deadbands must be non-negative")
+        if not 0 <= self.gripper_input_bit < 64:
+            raise ValueError(f"gripper_input_bit must lie in 0..63, got {self.gripper_input_bit}")
