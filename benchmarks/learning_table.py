@@ -14,7 +14,7 @@ from wrench_act.sim.tasks import TRAINING_TASKS
 
 def _cell(result: dict | None) -> str:
     if result is None:
-        return "not run"
+        return "no result yet"
     ev = result["eval"]
     lo, hi = ev["wilson95"]
     return (
@@ -44,7 +44,7 @@ def table(folder: Path) -> str:
         policies = json.loads(path.read_text())["policies"] if path.exists() else {}
         any_result = policies.get("BW") or policies.get("VP")
         if any_result is None:
-            lines.append(f"| {task} | not run | not run | | | |")
+            lines.append(f"| {task} | no result yet | no result yet | | | |")
             continue
         commits = sorted({p["commit"][:7] for p in policies.values()})
         lines.append(

@@ -1,0 +1,31 @@
+"""The README's results table is the one `benchmarks/learning_table.py` builds from `results/learning/`: no number
+in it is typed by hand."""
+
+import importlib.util
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _learning_table_module():
+    spec = importlib.util.spec_from_file_location("learning_table", ROOT / "benchmarks" / "learning_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_readme_learning_table_equals_the_table_built_from_the_result_files() -> None:
+    readme = (ROOT / "README.md").read_text()
+    start, end = "<!-- learning-table:start -->\n", "\n<!-- learning-table:end -->"
+    shown = readme[readme.index(start) + len(start) : readme.index(end)]
+    assert shown == _learning_table_module().table(ROOT / "results" / "learning")
+
+
+def test_every_learning_result_file_names_the_commit_and_command_that_wrote_it() -> None:
+    import json
+
+    files = sorted((ROOT / "results" / "learning").glob("*.json"))
+    assert files
+    for path in files:
+        for label, result in json.loads(path.read_text())["policies"].items():
+            assert len(result["commit"]) == 40 and result["command"], f"{path.name} {label}"
