@@ -30,8 +30,8 @@ class UrRtdeSettings:
     # 1 / this (Hz). 10 Hz: a dead host leaves the last wrench on for at most 0.1 s, < 1 cm at the speed limits.
     controller_watchdog_hz: float = 10.0
     # Host-side dead-man: a driver cycle that starts this long after the previous one is a fault (s). With the
-    # controller watchdog above, the arm never runs on a command older than 0.1 s. This 2-core VM stalls a bare
-    # 2 ms sleep loop by up to 30-90 ms; on a PREEMPT_RT lab PC lower both (e.g. 0.02 s and 50 Hz).
+    # controller watchdog above, the arm never runs on a command older than 0.1 s. Sized for a PC without a
+    # real-time kernel (docs/performance.md); on a PREEMPT_RT lab PC lower both (e.g. 0.02 s and 50 Hz).
     max_cycle_gap_s: float = 0.1
     # The controller's stream is stale when its timestamp has not advanced for this long (s).
     max_stream_age_s: float = 0.1

@@ -39,6 +39,8 @@ from wrench_act.spatial import cross3, rotvec_to_matrix, unwrap_rotvec
 logger = logging.getLogger(__name__)
 
 RUNTIME_PLAYING = 2
+# servoStop's deceleration when mirroring ends (m/s^2; ur_rtde's default).
+SERVO_STOP_DECELERATION_M_S2 = 10.0
 
 
 def _deadband(v: np.ndarray, width: float) -> np.ndarray:
@@ -209,7 +211,10 @@ class UrRtdeLeaderArm:
         if c is None or r is None:
             return
         stop_control_script(
-            c, lambda: c.servoStop(10.0), f"leader UR5e {self.leader_ip}", receive_connected=r.isConnected()
+            c,
+            lambda: c.servoStop(SERVO_STOP_DECELERATION_M_S2),
+            f"leader UR5e {self.leader_ip}",
+            receive_connected=r.isConnected(),
         )
 
     def stop(self) -> None:

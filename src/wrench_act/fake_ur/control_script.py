@@ -35,6 +35,8 @@ SPEED_STOP, SERVO_STOP, SET_PAYLOAD, TEACH_MODE, END_TEACH_MODE = 15, 16, 17, 18
 FORCE_MODE_SET_DAMPING, FORCE_MODE_SET_GAIN_SCALING, SERVOL, SET_TCP = 20, 21, 24, 29
 PROTECTIVE_STOP, SET_WATCHDOG, GET_TCP_OFFSET, FT_RTDE_INPUT_ENABLE, ENABLE_EXTERNAL_FT_SENSOR = 31, 35, 40, 56, 57
 STOP_SCRIPT = 255
+# ur_rtde's script ends force mode with end_force_mode() and then stopl at this deceleration (m/s^2).
+FORCE_MODE_STOP_DECELERATION_M_S2 = 10.0
 
 # Commands the script treats as realtime (processed every cycle, answered "ready").
 REALTIME = frozenset({24, 11, 9, 10, 6, 25, 26, 27, 38, 58, 66, 67, 68, 69, 70, 71})
@@ -163,7 +165,7 @@ class VirtualControlScript:
             self.busy = self._int(1) == 0  # asynchronous moveL returns at once
         elif cmd == FORCE_MODE_STOP:
             c.end_force_mode()
-            c.stop_l(10.0)
+            c.stop_l(FORCE_MODE_STOP_DECELERATION_M_S2)
             self.busy = True
         elif cmd in (SPEED_STOP, SERVO_STOP):
             c.stop_l(self._double(0))

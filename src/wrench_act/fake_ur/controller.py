@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from wrench_act.arm.interface import ForceModeSettings
 from wrench_act.fake_ur.control_script import ForceModeCommand, VirtualControlScript
 from wrench_act.fake_ur.rtde_protocol import REGISTER_COUNT
 from wrench_act.sim.config_twin import TwinConfig
@@ -185,8 +186,10 @@ class FakeURController:
                 return
             self._end_motion()
             self.twin.zero_ft_sensor()
-            self.set_force_mode_damping(0.025)
-            self.set_force_mode_gain_scaling(0.5)
+            # ur_rtde's script sets its own damping and gain scaling at start: ForceModeSettings' defaults.
+            script_defaults = ForceModeSettings()
+            self.set_force_mode_damping(script_defaults.damping)
+            self.set_force_mode_gain_scaling(script_defaults.gain_scaling)
             self._watchdog_period_s = None
             self.script = VirtualControlScript(self, register_offset)
             self.runtime_state = RUNTIME_PLAYING

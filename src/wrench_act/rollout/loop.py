@@ -4,8 +4,8 @@ The loop runs on the wall clock in 20 ms control periods, for `duration_s` (as l
 period's step has a deadline, the end of its period. A step whose command goes out after it misses its deadline;
 a step that overran by whole periods skips them (each counted as missed, no frame recorded for them), so the loop
 never runs behind the clock. Missed deadlines where the loop went to sleep on time and the OS woke it more than
-half a period late are also counted apart, as the machine's stalls (this VM stalls processes by 50-150 ms about
-once a second; a lab PC with a real-time kernel does not). A step without a fresh enough action (see
+half a period late are also counted apart, as the machine's stalls (a shared VM has them; a lab PC with a
+real-time kernel does not; `docs/performance.md`). A step without a fresh enough action (see
 `schedule.py`) releases the robot to zero wrench plus damping: it never executes a stale action, and the step is
 counted and logged.
 """

@@ -52,8 +52,8 @@ class GenerateConfig:
     hold_after_success_s: float = 0.5
     # Keep failed attempts too (they are usually discarded from demonstration data).
     keep_failures: bool = False
-    # H.264 rather than LeRobot's AV1 default: 10 peg episodes at 96x128 took 21 s instead of 34 s (start-up
-    # included) and 0.9 MB instead of 2.0 MB of video on the 2-core CPU; torchcodec decodes both.
+    # H.264 rather than LeRobot's AV1 default: faster to encode and smaller at these image sizes
+    # (docs/performance.md); torchcodec decodes both.
     vcodec: str = "h264"
     # Also record `observation.environment_state`: the task's object positions from the simulator (oracle
     # perception, for experiments that separate learning the force behaviour from learning to see).

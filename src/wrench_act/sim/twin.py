@@ -312,8 +312,8 @@ class Ur5eTwin:
 
 # Renderers of twins collected unclosed. The garbage collector runs finalizers in whichever thread allocates at the
 # time, in the middle of unrelated code, with another twin's GL context current or in the middle of a collection
-# whose order frees a renderer's GL context before its MuJoCo context: no GL call is made there (a CI rehearsal
-# segfaulted while collecting garbage). They are freed from an ordinary call instead.
+# whose order frees a renderer's GL context before its MuJoCo context: a GL call there can crash the process.
+# They are freed from an ordinary call instead.
 _orphaned_renderers: list[mujoco.Renderer] = []
 _orphans_lock = threading.Lock()
 _orphan_exit_hook_registered = False

@@ -3,9 +3,9 @@
 
   hole_block: fixed body (no joint); the Python side moves it per episode by writing model.body_pos.
     Nominal (0.45, 0, 0).  0.08 x 0.08 x 0.03 m block of 4 box walls around a 0.02005 m square through-hole
-    (0.05 mm total clearance around the 0.020 m square peg: the tightest tried at which both scripted
-    operators insert 49/50; at the paper's 0.02 mm the bilateral one inserts 45/50,
-    benchmarks/peg_clearance.py; PegInsertionParams.clearance_m resizes it), plus a
+    (0.05 mm total clearance around the 0.020 m square peg: the tightest at which both scripted operators
+    stay above 90 % success, benchmarks/peg_clearance.py and docs/learning.md; PegInsertionParams.clearance_m
+    resizes it), plus a
     floor plate under the hole whose top face is the hole bottom (z = 0 in the block frame, flush with the
     table).
   peg: 0.020 x 0.020 x 0.060 m box, 0.05 kg, free joint.  The active weld peg_grasp stands for the
