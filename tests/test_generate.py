@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, default_sigint, run_cli
+from tests.cli import BIN, default_sigint, run_cli, wait_until
 from wrench_act.features import STATE_NAMES
 
 pytestmark = pytest.mark.slow
@@ -130,7 +130,6 @@ def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrup
     import os
     import signal
     import subprocess
-    import time
 
     args = ["--repo-id=local/gen_test", "--num-episodes=3", "--seed=20", f"--camera-height={H}",
             f"--camera-width={W}", "--vcodec=h264"]
@@ -142,18 +141,20 @@ def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrup
     proc = subprocess.Popen([str(BIN / "wrench-act-generate"), f"--root={root}", *args], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=default_sigint)
     progress = root / "meta" / "wrench_act_generation.json"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if progress.exists() and len(json.loads(progress.read_text() or "{}").get("attempts", [])) >= 1:
-            break
-        time.sleep(0.05)
-    time.sleep(0.3)  # into the second episode
+
+    def saved_attempts() -> int:
+        return len(json.loads(progress.read_text() or "{}").get("attempts", [])) if progress.exists() else 0
+
+    wait_until(lambda: saved_attempts() >= 1, 120.0, "the first saved episode")
+    saved_before = saved_attempts()
     proc.send_signal(signal.SIGINT)
     output, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, "the interruption ends the run with the shell's SIGINT status"
     assert output.strip().splitlines()[-1] == "wrench-act-generate: interrupted", output[-2000:]
-    kept = json.loads(progress.read_text())
-    assert 1 <= len(kept["attempts"]) < 3, kept
+    kept = json.loads(progress.read_text())["attempts"]
+    assert saved_before <= len(kept) < 3, "every episode saved before the interruption is kept, the rest are not"
+    on_disk = json.loads((root / "meta" / "info.json").read_text())["total_episodes"]
+    assert on_disk == sum(a["success"] for a in kept), "the progress file and the dataset agree"
 
     resumed = run_cli("wrench-act-generate", f"--root={root}", *args)
     assert resumed.returncode == 0, resumed.stdout[-3000:]
@@ -162,10 +163,6 @@ def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrup
     for e, (a, b) in enumerate(zip(expected, got, strict=True)):
         for key in a:
             np.testing.assert_array_equal(a[key], b[key], err_msg=f"episode {e} {key}")
-
-
-def test_generator_cli_is_installed() -> None:
-    assert (BIN / "wrench-act-generate").exists()
 
 
 def test_hub_push_goes_to_the_network_boundary_and_keeps_the_dataset(tmp_path: Path) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.cli import BIN, default_sigint, run_cli
+from tests.cli import BIN, default_sigint, run_cli, wait_until
 from wrench_act.features import POSE_ACTION_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.scripts.generate import PROGRESS_FILE
 from wrench_act.scripts.generate_study import REPORT_FILE, format_report
@@ -88,7 +88,6 @@ def test_ctrl_c_keeps_every_saved_episode_and_the_rerun_equals_an_uninterrupted_
     import os
     import signal
     import subprocess
-    import time
 
     reference = tmp_path / "reference"
     proc = run_cli("wrench-act-generate-study", *_study_args(reference, 2))
@@ -101,17 +100,21 @@ def test_ctrl_c_keeps_every_saved_episode_and_the_rerun_equals_an_uninterrupted_
         stderr=subprocess.STDOUT, text=True, start_new_session=True, preexec_fn=default_sigint,
     )
     progress = [root / f"peg_insertion_{style}" / "meta" / PROGRESS_FILE for style in ("bilateral", "vr")]
-    deadline = time.monotonic() + 180
-    while not any(p.exists() and json.loads(p.read_text() or "{}").get("attempts") for p in progress):
-        assert study.poll() is None and time.monotonic() < deadline, "no episode was saved before the deadline"
-        time.sleep(0.05)
-    time.sleep(0.3)  # into a second episode
+    wait_until(
+        lambda: any(p.exists() and json.loads(p.read_text() or "{}").get("attempts") for p in progress),
+        180.0,
+        "a first saved episode",
+    )
     os.killpg(study.pid, signal.SIGINT)
     output, _ = study.communicate(timeout=120)
     assert study.returncode == 130, output[-3000:]
     assert "Traceback" not in output, output[-3000:]
     assert output.strip().splitlines()[-1] == "wrench-act-generate-study: interrupted", output[-2000:]
-    assert "keeps 1 episodes" in output or "keeps 0 episodes" in output, output[-2000:]
+    for style in ("bilateral", "vr"):
+        dataset = root / f"peg_insertion_{style}"
+        info = dataset / "meta" / "info.json"
+        on_disk = json.loads(info.read_text())["total_episodes"] if info.exists() else 0
+        assert f"{dataset} keeps {on_disk} episodes" in output, "each dataset reports the episodes it kept"
 
     resumed = run_cli("wrench-act-generate-study", *_study_args(root, 2))
     assert resumed.returncode == 0, resumed.stdout[-3000:]

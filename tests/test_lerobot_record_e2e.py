@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-from tests.cli import BIN, free_port, interrupt_after, run_cli, serve
+from tests.cli import BIN, free_port, interrupt_after, port_accepts, run_cli, serve, wait_until
 from tests.webxr_page import record_moving_forward
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.teleop.ur5e_vr_pose.ur5e_vr_pose import YAW_KEY
@@ -48,7 +48,7 @@ def recording(tmp_path_factory: pytest.TempPathFactory) -> dict:
     server = [BIN / "rerun", "--port", str(port), "--save", rrd]
     # `rerun` is a Python wrapper around the real server binary: `serve` stops the whole process group.
     with serve(server, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL):
-        time.sleep(1.5)
+        wait_until(lambda: port_accepts("127.0.0.1", port), 60.0, f"the rerun server on port {port}")
         proc = run_cli(
             "lerobot-record",
             *_record_args(
@@ -136,8 +136,19 @@ def test_streaming_encoding_recording_also_starts_each_episode_from_a_fresh_scen
     _assert_each_episode_starts_at_home("local/peg_streaming", root, 2)
 
 
-def test_display_data_streams_to_a_rerun_recording(recording: dict) -> None:
-    assert recording["rrd"].exists() and recording["rrd"].stat().st_size > 10_000
+def _rrd_entity_paths(path: Path) -> set[str]:
+    from rerun.experimental import RrdReader
+
+    return {str(p).lstrip("/") for p in RrdReader(str(path)).store().schema().entity_paths()}
+
+
+def test_display_data_streams_every_action_state_and_camera_to_a_rerun_recording(recording: dict) -> None:
+    """`--display_data=true` sends lerobot-record's stream to the rerun server: the saved recording holds the
+    wrench action, the 19 state values and the three cameras, under LeRobot's entity names."""
+    logged = _rrd_entity_paths(recording["rrd"])
+    expected = {f"action.{n}" for n in WRENCH_ACTION_NAMES} | {f"observation.{n}" for n in STATE_NAMES}
+    expected |= {f"observation.{cam}" for cam in CAMERA_NAMES}
+    assert expected <= logged, sorted(expected - logged)
 
 
 def test_lerobot_dataset_viz_reads_the_recording(recording: dict) -> None:

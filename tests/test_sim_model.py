@@ -68,9 +68,30 @@ def _peg_in_gripper_frame(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndar
     return r_g.T @ (p_p - p_g)
 
 
-@pytest.mark.parametrize("xml", [ROBOT_XML, SCENE_XML], ids=["robot", "scene"])
-def test_flange_pose_matches_ur5e_dh_forward_kinematics(xml: Path) -> None:
-    model = mujoco.MjModel.from_xml_path(str(xml))
+def _task_model(task: str) -> mujoco.MjModel:
+    """The compiled scene a twin task runs (its scene file, edited by the task's geometry parameters)."""
+    from wrench_act.sim.tasks import TASKS
+
+    return TASKS[task]().build_model()
+
+
+def _all_task_names() -> list[str]:
+    from wrench_act.sim.tasks import TASKS
+
+    return sorted(TASKS)
+
+
+def test_every_scene_file_is_the_scene_of_a_task() -> None:
+    from wrench_act.sim.tasks import TASKS
+
+    used = {Path(TASKS[name]().scene_path).name for name in TASKS}
+    assert used == {p.name for p in ASSETS_DIR.glob("scene_*.xml")}
+
+
+@pytest.mark.parametrize("xml", [ROBOT_XML, *_all_task_names()])
+def test_flange_pose_matches_ur5e_dh_forward_kinematics(xml: Path | str) -> None:
+    """In the bare arm and in every task's scene, the flange is where UR's published DH parameters put it."""
+    model = mujoco.MjModel.from_xml_path(str(xml)) if isinstance(xml, Path) else _task_model(xml)
     data = mujoco.MjData(model)
     qadr = [model.joint(name).qposadr[0] for name in ARM_JOINTS]
     site = model.site("attachment_site").id
@@ -132,6 +153,40 @@ def test_hanging_gripper_ft_reads_its_weight(scene: mujoco.MjModel) -> None:
     # Sign convention: the flange holds the gripper (and the welded peg) up, the reading points up.
     assert abs(force_world[2] - weight) < 0.02 * weight
     assert np.linalg.norm(force_world[:2]) < 0.02 * weight
+
+
+@pytest.mark.parametrize("task", _all_task_names())
+def test_every_task_scene_rests_in_force_mode_holding_zero_wrench(task: str) -> None:
+    """In every task's scene, the follower at home in force mode with a zero wrench target (payload compensated)
+    stays where it is: one simulated second moves the TCP by less than a millimetre, the F/T reads no contact, and
+    MuJoCo reports no solver warning."""
+    from wrench_act.backends import make_follower_backend
+    from wrench_act.follower_settings import FollowerSettings
+
+    arm, _ = make_follower_backend("twin", FollowerSettings(task=task, camera_height=16, camera_width=16))
+    arm.connect()
+    try:
+        start = arm.read_state().tcp_pose
+        for _ in range(50):
+            arm.command_wrench(np.zeros(6), 1.0)
+        state = arm.read_state()
+        assert np.linalg.norm(state.tcp_pose[:3] - start[:3]) < 1e-3
+        assert np.linalg.norm(state.tcp_wrench[:3]) < 0.5
+        assert all(w.number == 0 for w in arm.twin.data.warning), [w.number for w in arm.twin.data.warning]
+    finally:
+        arm.disconnect()
+
+
+@pytest.mark.parametrize("task", _all_task_names())
+def test_every_task_scene_has_the_one_kg_gripper_and_renders_its_three_cameras(task: str) -> None:
+    model = _task_model(task)
+    assert 0.9 <= model.body_subtreemass[model.body("gripper_base").id] <= 1.1
+    data = _home_data(model)
+    with mujoco.Renderer(model, height=96, width=128) as renderer:
+        for cam in ("top", "side", "wrist"):
+            renderer.update_scene(data, camera=cam)
+            image = renderer.render()
+            assert image.shape == (96, 128, 3) and image.std() > 5.0, cam
 
 
 def test_scene_steps_without_warnings(scene: mujoco.MjModel) -> None:
