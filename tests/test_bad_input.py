@@ -1,15 +1,28 @@
 """Every `wrench-act-*` command refuses bad input before any work: exit status 2, the last line of its output
-names the argument, no traceback, no hub request, and no file created."""
+names the argument, no traceback, no hub request, and no file created.
 
+The first case of each command runs the installed console script in a subprocess; the others call the same
+`main` in this process, which is what the console script runs (a subprocess would only add LeRobot's import)."""
+
+import importlib
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from tests.cli import BIN
 
-pytestmark = pytest.mark.slow
+MAINS = {
+    "wrench-act-generate": "wrench_act.scripts.generate",
+    "wrench-act-generate-study": "wrench_act.scripts.generate_study",
+    "wrench-act-convert": "wrench_act.scripts.convert",
+    "wrench-act-demo": "wrench_act.scripts.demo",
+    "wrench-act-pretrain-backbone": "wrench_act.scripts.pretrain_backbone",
+    "wrench-act-fake-ur": "wrench_act.scripts.fake_ur",
+    "wrench-act-rollout": "wrench_act.scripts.rollout",
+}
 
 G = ["--repo-id=local/x", "--root={tmp}/new"]
 C = ["--src-repo-id=local/a", "--src-root={tmp}/dataset", "--dst-repo-id=local/b", "--dst-root={tmp}/new"]
@@ -65,12 +78,48 @@ CASES = [
 ]
 
 
+
+
+def _params() -> list:
+    """Each case once; the first of each command as a (slow) subprocess of the installed console script."""
+    seen, params = set(), []
+    for command, args, argument in CASES:
+        in_subprocess = command not in seen
+        seen.add(command)
+        marks = [pytest.mark.slow] if in_subprocess else []
+        name = f"{command}{args[-1]}{' (console script)' if in_subprocess else ''}"
+        params.append(pytest.param(command, args, argument, in_subprocess, marks=marks, id=name))
+    return params
+
+
 def _snapshot(root: Path) -> set[str]:
     return {str(p.relative_to(root)) for p in root.rglob("*")}
 
 
-@pytest.mark.parametrize(("command", "args", "argument"), CASES, ids=[f"{c}{a[-1]}" for c, a, _ in CASES])
-def test_bad_input_is_one_line_naming_the_argument_with_exit_status_2(command, args, argument, tmp_path) -> None:
+def _run_console_script(command: str, args: list[str], cwd: Path) -> tuple[int, str]:
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1", "MUJOCO_GL": "egl"}
+    env.pop("WRENCH_ACT_DEBUG", None)
+    proc = subprocess.run(
+        [str(BIN / command), *args], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        timeout=120, check=False,
+    )
+    return proc.returncode, proc.stdout
+
+
+def _run_main(command: str, args: list[str], monkeypatch: pytest.MonkeyPatch, capfd) -> tuple[int, str]:
+    monkeypatch.delenv("WRENCH_ACT_DEBUG", raising=False)
+    monkeypatch.setattr(sys, "argv", [command, *args])  # wrench-act-rollout's draccus parser reads sys.argv
+    module = importlib.import_module(MAINS[command])
+    with pytest.raises(SystemExit) as exited:
+        module.main() if command == "wrench-act-rollout" else module.main(args)
+    captured = capfd.readouterr()
+    return exited.value.code, captured.out + captured.err
+
+
+@pytest.mark.parametrize(("command", "args", "argument", "in_subprocess"), _params())
+def test_bad_input_is_one_line_naming_the_argument_with_exit_status_2(
+    command, args, argument, in_subprocess, tmp_path, monkeypatch, capfd
+) -> None:
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("something else")
     (tmp_path / "a_file").write_text("a file, not a folder")
@@ -78,17 +127,16 @@ def test_bad_input_is_one_line_naming_the_argument_with_exit_status_2(command, a
     (tmp_path / "dataset" / "meta").mkdir(parents=True)
     (tmp_path / "dataset" / "meta" / "info.json").write_text("{}")
     before = _snapshot(tmp_path)
-    env = {**os.environ, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1", "MUJOCO_GL": "egl"}
-    env.pop("WRENCH_ACT_DEBUG", None)
-    proc = subprocess.run(
-        [str(BIN / command), *(a.format(tmp=tmp_path) for a in args)],
-        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=120,
-        check=False,
-    )
-    lines = [line for line in proc.stdout.splitlines() if line.strip()]
+    args = [a.format(tmp=tmp_path) for a in args]
+    monkeypatch.chdir(tmp_path)
+    if in_subprocess:
+        code, output = _run_console_script(command, args, tmp_path)
+    else:
+        code, output = _run_main(command, args, monkeypatch, capfd)
+    lines = [line for line in output.splitlines() if line.strip()]
 
-    assert proc.returncode == 2, proc.stdout[-2000:]
-    assert lines and "error" in lines[-1] and argument in lines[-1], proc.stdout[-2000:]
-    assert "Traceback" not in proc.stdout
-    assert "huggingface.co" not in proc.stdout
+    assert code == 2, output[-2000:]
+    assert lines and "error" in lines[-1] and argument in lines[-1], output[-2000:]
+    assert "Traceback" not in output
+    assert "huggingface.co" not in output
     assert _snapshot(tmp_path) == before, "bad input created files"
