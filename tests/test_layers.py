@@ -92,7 +92,7 @@ def test_no_module_imports_from_a_layer_above_or_beside_it() -> None:
         (["wrench_act"], {"torch", "mujoco", "lerobot"}),
         # A real arm's driver process: no LeRobot, torch or MuJoCo (it starts in well under a second).
         (
-            ["wrench_act.drivers.ur_rtde_arm", "wrench_act.drivers.ur_rtde_leader", "wrench_act.drivers.driver_process"],
+            [f"wrench_act.drivers.{name}" for name in ("ur_rtde_arm", "ur_rtde_leader", "driver_process")],
             {"torch", "mujoco", "lerobot"},
         ),
         # A robot config is data: no twin (lerobot.robots itself loads torch).

@@ -16,6 +16,7 @@ import time
 import numpy as np
 import pytest
 
+from tests.cli import wait_until
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
@@ -76,9 +77,15 @@ def first_error(robot, timeout_s: float = 2.0) -> tuple[Exception, float]:
     pytest.fail(f"no error within {timeout_s} s of the fault")
 
 
-def assert_force_mode_ended() -> None:
-    status = fake_status()
-    assert status["motion"] in ("idle", "stopping"), f"the fake still runs {status['motion']!r} after the fault"
+def force_mode_ended() -> bool:
+    return fake_status()["motion"] in ("idle", "stopping")
+
+
+def assert_force_mode_ended(within_s: float = 0.0) -> None:
+    """Force mode has ended on the controller, or does within `within_s` (the bound a fault path promises)."""
+    if within_s > 0.0:
+        wait_until(force_mode_ended, within_s, "force mode to end on the controller")
+    assert force_mode_ended(), f"the fake still runs {fake_status()['motion']!r} after the fault"
 
 
 @pytest.mark.parametrize(
@@ -118,8 +125,7 @@ def test_driver_process_stall_is_a_fault_that_stops_force_mode(follower) -> None
     named = {SafetyFaultError: ("overran", "script not running"), ArmConnectionLostError: ("RTDE connection",)}
     assert type(error) in named, f"{type(error).__name__}: {error}"
     assert any(word in str(error) for word in named[type(error)]), str(error)
-    time.sleep(0.1)
-    assert_force_mode_ended()
+    assert_force_mode_ended(within_s=1.0 / DRIVER.controller_watchdog_hz)
 
 
 def test_stalled_host_process_releases_the_held_wrench_to_damping(follower) -> None:
@@ -147,9 +153,7 @@ def test_controller_watchdog_stops_force_mode_when_the_driver_process_goes_silen
     a driver process that then dies (SIGKILL, as a segfault would) is a lost link named as such, and this process
     lives on."""
     os.kill(follower.arm.pid, signal.SIGSTOP)
-    time.sleep(1.5 / DRIVER.controller_watchdog_hz)
-
-    assert_force_mode_ended()
+    assert_force_mode_ended(within_s=1.5 / DRIVER.controller_watchdog_hz)
     assert fake_status()["runtime_state"] == "1", "the watchdog should stop the program"
     assert "watchdog" in dashboard(HOST, "fake last_event")
 
@@ -159,8 +163,7 @@ def test_controller_watchdog_stops_force_mode_when_the_driver_process_goes_silen
     error, _ = first_error(follower)
     assert isinstance(error, ArmConnectionLostError), f"{type(error).__name__}: {error}"
     assert "SIGKILL" in str(error) and HOST in str(error), str(error)
-    time.sleep(0.2)
-    assert fake_status()["runtime_state"] == "1", "the host stops the program after its driver process died"
+    wait_until(lambda: fake_status()["runtime_state"] == "1", 1.0, "the host to stop the program after its driver died")
     assert "dashboard stop" in dashboard(HOST, "fake last_event")
     follower.disconnect()  # disconnecting after the driver died is clean
 
@@ -168,11 +171,9 @@ def test_controller_watchdog_stops_force_mode_when_the_driver_process_goes_silen
 def test_nan_action_is_refused_and_leaves_zero_wrench_plus_damping(follower) -> None:
     with pytest.raises(InvalidWrenchError, match="non-finite"):
         follower.send_action(action((float("nan"), 0.0, 0.0, 0.0, 0.0, 0.0)))
-    time.sleep(0.6)  # damping brings 2 cm/s to rest in ~0.3 s; margin for a loaded machine
+    # Nothing is held: force mode gets only the damping -Kd xdot, which brings 2 cm/s to rest in about 0.3 s.
+    wait_until(lambda: np.linalg.norm(follower.arm.read_state().tcp_twist[:3]) < 0.002, 1.0, "the arm to come to rest")
     state = follower.arm.read_state()
-
-    # Nothing is held: force mode gets only the damping -Kd xdot, which vanishes as the arm comes to rest.
-    assert np.linalg.norm(state.tcp_twist[:3]) < 0.002, f"still moving at {state.tcp_twist[:3]} m/s"
     assert np.linalg.norm(state.commanded_wrench) < 0.5, f"commanded {state.commanded_wrench} after a NaN action"
     assert fake_status()["motion"] == "force", "a refused action keeps force mode on, holding zero wrench"
 
@@ -189,11 +190,10 @@ def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_for
     assert isinstance(error, ArmConnectionLostError), f"{type(error).__name__}: {error}"
     assert HOST in str(error), str(error)  # the lost link, or the driver process's crash that followed it
     assert latency_s < DETECTION_BOUND_S
-    time.sleep(1.5 / DRIVER.controller_watchdog_hz)
-    assert_force_mode_ended()
+    assert_force_mode_ended(within_s=1.5 / DRIVER.controller_watchdog_hz)
     # ur_rtde reconnects on its own and re-uploads its script, which can resume the last forceMode with no watchdog:
     # the driver process exits, and the host stops the program from the dashboard.
-    assert "dashboard stop" in dashboard(HOST, "fake last_event")
+    wait_until(lambda: "dashboard stop" in dashboard(HOST, "fake last_event"), 2.0, "the host's dashboard stop")
     follower.disconnect()
 
 

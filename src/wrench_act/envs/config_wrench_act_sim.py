@@ -20,7 +20,8 @@ class WrenchActSimEnvConfig(FollowerSettings, EnvConfig):
     (`action_space="wrench"`, default) or a TCP pose executed by the impedance law (`action_space="pose"`).
 
     The follower's settings (`FollowerSettings`: force mode, safety, wrench law, impedance, twin physics) are the
-    robot's, under the same names. Camera sizes must match the dataset the policy was trained on (`--env.camera_height/width`).
+    robot's, under the same names. Camera sizes must match the dataset the policy was trained on
+    (`--env.camera_height/width`).
 
     The env is stepped once per 50 Hz control period and waits for the policy. How often the policy is queried
     is the policy's choice (its `select_action` owns the action queue): for `wrench_act`, `--policy.inference_hz`,
