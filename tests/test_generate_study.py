@@ -67,7 +67,7 @@ def test_study_makes_four_datasets_per_task_and_extends_them_on_rerun(tmp_path: 
 
 def test_study_refuses_the_evaluation_only_task(tmp_path: Path) -> None:
     proc = run_cli("wrench-act-generate-study", f"--root={tmp_path}", "--tasks=pen_writing_raised")
-    assert proc.returncode == 2 and "invalid choice: 'pen_writing_raised'" in proc.stdout
+    assert proc.returncode == 2 and "argument --tasks: 'pen_writing_raised' is not one of" in proc.stdout
     assert not (tmp_path / REPORT_FILE).exists()
 
 

@@ -15,7 +15,7 @@ CAMERA_NAMES = ("top", "side", "wrist")
 ORACLE_STATE_FEATURE = "observation.environment_state"
 # The same object positions as labels (twin only), outside LeRobot's `observation.*` and `action*` namespaces, so
 # that no LeRobot policy takes them as an input (`dataset_to_policy_features` skips such keys): they train the
-# camera backbone to locate the task's objects (`wrench-act-generate --object-labels`).
+# camera backbone to locate the task's objects (`wrench-act-generate --object_labels`).
 OBJECT_LABELS_FEATURE = "twin.object_positions"
 
 

@@ -36,7 +36,7 @@ class WrenchActSimEnvConfig(FollowerSettings, EnvConfig):
     # Append one JSON line per finished episode here (success, 99th-percentile contact force, ...); "" = off.
     episode_log: str = ""
     # Oracle perception, never a default: also observe `environment_state`, the task's object positions from the
-    # simulator (LeRobot's `observation.environment_state`), for a policy trained on `--oracle-state` data.
+    # simulator (LeRobot's `observation.environment_state`), for a policy trained on `--oracle_state` data.
     oracle_state: bool = False
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)

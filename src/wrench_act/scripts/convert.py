@@ -8,6 +8,7 @@ is replaced, with the other space's names. `meta/wrench_act_conversion.json` rec
 import dataclasses
 import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.conversion import pose_to_wrench, wrench_to_pose
 from wrench_act.features import POSE_ACTION_NAMES, POSE_NAMES, STATE_NAMES, TWIST_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.scripts.cli_args import dataset_dir, flag, new_dir, parse_config, positive, run
 
 CONVERSION_FILE = "wrench_act_conversion.json"
 
@@ -66,7 +68,7 @@ def convert_dataset(
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     if dst_root.exists():
-        raise FileExistsError(f"{dst_root} exists; choose a new --dst-root")
+        raise FileExistsError(f"{dst_root} exists; choose a new --dst_root")
     src = LeRobotDataset(src_repo_id, root=src_root)
     names = list(src.meta.features["action"]["names"])
     source_space = _space_of(names)
@@ -101,33 +103,40 @@ def convert_dataset(
     return dst_root
 
 
-def main(argv: list[str] | None = None) -> None:
-    from wrench_act.scripts.cli_args import CliParser, dataset_dir, new_dir, positive_float, run
+_DEFAULT_GAINS = ImpedanceGains()
 
-    p = CliParser(prog="wrench-act-convert", description=__doc__.splitlines()[0])
-    p.add_argument("--src-repo-id", required=True)
-    p.add_argument("--src-root", required=True, type=dataset_dir, help="a local dataset folder (never the hub)")
-    p.add_argument("--dst-repo-id", required=True)
-    p.add_argument("--dst-root", required=True, type=new_dir, help="a new folder")
-    d = ImpedanceGains()
-    p.add_argument("--kp-linear", type=positive_float, default=d.kp_linear_n_m[0], help="N/m, all three axes")
-    p.add_argument("--kp-angular", type=positive_float, default=d.kp_angular_nm_rad[0], help="Nm/rad")
-    p.add_argument("--kd-linear", type=positive_float, default=d.kd_linear_ns_m[0], help="Ns/m")
-    p.add_argument("--kd-angular", type=positive_float, default=d.kd_angular_nms_rad[0], help="Nms/rad")
-    p.add_argument(
-        "--no-law-damping",
-        action="store_true",
-        help="do not account for the execution law's -Kd xdot (bare impedance wrench)",
-    )
-    a = p.parse_args(argv)
-    gains = ImpedanceGains((a.kp_linear,) * 3, (a.kp_angular,) * 3, (a.kd_linear,) * 3, (a.kd_angular,) * 3)
+
+@dataclass
+class ConvertConfig:
+    """The flags of `wrench-act-convert`: source and destination, and the impedance model's gains."""
+
+    src_repo_id: str
+    # A local dataset folder (never the hub).
+    src_root: Path = flag(check=dataset_dir)
+    dst_repo_id: str = flag()
+    # A new folder.
+    dst_root: Path = flag(check=new_dir)
+    kp_linear: float = flag(_DEFAULT_GAINS.kp_linear_n_m[0], check=positive)  # N/m, all three axes
+    kp_angular: float = flag(_DEFAULT_GAINS.kp_angular_nm_rad[0], check=positive)  # Nm/rad
+    kd_linear: float = flag(_DEFAULT_GAINS.kd_linear_ns_m[0], check=positive)  # Ns/m
+    kd_angular: float = flag(_DEFAULT_GAINS.kd_angular_nms_rad[0], check=positive)  # Nms/rad
+    # Do not account for the execution law's -Kd xdot (the bare impedance wrench).
+    no_law_damping: bool = False
+
+    def gains(self) -> ImpedanceGains:
+        kp_linear, kp_angular = (self.kp_linear,) * 3, (self.kp_angular,) * 3
+        return ImpedanceGains(kp_linear, kp_angular, (self.kd_linear,) * 3, (self.kd_angular,) * 3)
+
+
+def main(argv: list[str] | None = None) -> None:
+    a = parse_config(ConvertConfig, argv, "wrench-act-convert")
     law = None if a.no_law_damping else WrenchLawGains()
-    run(
-        "wrench-act-convert",
-        lambda: print(
-            f"converted dataset: {convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, gains, law)}"
-        ),
-    )
+
+    def body() -> None:
+        converted = convert_dataset(a.src_repo_id, a.src_root, a.dst_repo_id, a.dst_root, a.gains(), law)
+        print(f"converted dataset: {converted}")
+
+    run("wrench-act-convert", body)
 
 
 if __name__ == "__main__":

@@ -2,8 +2,8 @@
 
 Every stage's settings come from the task's learning recipe (`configs/learning_recipes.json`,
 `wrench_act.scripts.learning_recipe`); an argument given on the command line replaces the recipe's value.
-`--policy-style bilateral` (default) trains the bilateral wrench policy (BW) on wrench actions,
-`--policy-style vr` the VR pose policy (VP) on pose actions, with the same recipe.
+`--policy_style bilateral` (default) trains the bilateral wrench policy (BW) on wrench actions,
+`--policy_style vr` the VR pose policy (VP) on pose actions, with the same recipe.
 
 1. generate scripted demonstrations (`wrench-act-generate`, one shard per core, merged),
 2. start the camera backbone from the machine's shared backbone, pretrained once on every task's
@@ -12,23 +12,34 @@ Every stage's settings come from the task's learning recipe (`configs/learning_r
 3. train `wrench_act` with stock `lerobot-train`, its backbone starting from step 2,
 4. evaluate it with stock `lerobot-eval` on `wrench_act_sim` at 50 Hz,
 5. print the success rate with its 95 % Wilson interval, the median 99th-percentile contact force and where
-   everything is, and write `report.md` and `result.json` (with `--results-dir`, also `<task>.json` there).
+   everything is, and write `report.md` and `result.json` (with `--results_dir`, also `<task>.json` there).
 
 A recipe finishes within about 45 minutes on a 2-core CPU; larger settings are arguments (`--episodes`,
-`--train-steps`, `--device cuda`, ...), not code changes.
+`--train_steps`, `--device cuda`, ...), not code changes.
 """
 
-import argparse
 import dataclasses
 import json
 import os
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from wrench_act.features import action_names
-from wrench_act.scripts.cli_args import InputError, run
+from wrench_act.features import CAMERA_NAMES, action_names
+from wrench_act.scripts.cli_args import (
+    InputError,
+    existing_file,
+    flag,
+    non_negative,
+    one_of,
+    parse_config,
+    positive,
+    run,
+    unless_none,
+)
+from wrench_act.scripts.cli_args import output_dir as output_dir_check
 from wrench_act.scripts.generate import SHARD_SEED_STRIDE, GenerateConfig, generate, generate_sharded
 from wrench_act.scripts.learning_recipe import (
     BACKBONE_STARTS,
@@ -37,10 +48,11 @@ from wrench_act.scripts.learning_recipe import (
     recipe_for,
     shared_backbone_spec,
 )
+from wrench_act.sim.operators import OPERATORS
 from wrench_act.stats import wilson_interval
 
 BIN = Path(sys.executable).parent
-# --policy-style: the demonstrations' interface and the policy's action space, and the study's name for it.
+# --policy_style: the demonstrations' interface and the policy's action space, and the study's name for it.
 POLICY_STYLES = {"bilateral": ("wrench", "BW"), "vr": ("pose", "VP")}
 # Recipe fields that a command-line argument of the same name (with dashes) overrides.
 RECIPE_ARGUMENTS = (
@@ -79,110 +91,96 @@ def _refuse_other_steps(what: str, found: int, asked: int) -> None:
     """An earlier run's result is reused only when it has the asked-for steps, never evaluated under another label."""
     if found != asked:
         raise InputError(
-            f"{what} for {found} steps, not the {asked} asked for; pass another --output-dir (the dataset can be "
+            f"{what} for {found} steps, not the {asked} asked for; pass another --output_dir (the dataset can be "
             "copied there and is reused) or delete it"
         )
 
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    from wrench_act.features import CAMERA_NAMES
-    from wrench_act.scripts.cli_args import CliParser, existing_file, non_negative_int, output_dir, positive_int
-    from wrench_act.sim.operators import OPERATORS
+@dataclass
+class DemoConfig:
+    """The flags of `wrench-act-demo`. A stage setting left unset (None) takes the task's recipe value."""
 
-    p = CliParser(prog="wrench-act-demo", description=__doc__.splitlines()[0])
-    p.add_argument(
-        "--output-dir",
-        type=output_dir("dataset"),
-        default=None,
-        help="new, empty, or an earlier demo's folder (its dataset is resumed); default outputs/demo/<task>_<BW|VP>",
-    )
-    p.add_argument("--task", default="peg_insertion", choices=sorted(OPERATORS))
-    p.add_argument(
-        "--policy-style",
-        default="bilateral",
-        choices=sorted(POLICY_STYLES),
-        help="bilateral: bilateral demonstrations, wrench actions (BW); vr: VR demonstrations, pose actions (VP)",
-    )
-    p.add_argument("--results-dir", type=Path, default=None, help="also record the result in <dir>/<task>.json")
-    p.add_argument(
-        "--recipes",
-        type=existing_file,
-        default=None,
-        help="a learning recipes file (default: the packaged configs/learning_recipes.json)",
-    )
-    recipe = "(default: the task's recipe)"
-    p.add_argument("--episodes", type=positive_int, help=f"scripted demonstrations to generate {recipe}")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="demonstration scenes start from this seed")
-    p.add_argument(
-        "--gen-jobs",
-        type=positive_int,
-        default=2,
-        help=f"demonstrations generated side by side, about one per core (shard k from seed + k * {SHARD_SEED_STRIDE})",
-    )
-    p.add_argument(
-        "--backbone",
-        choices=BACKBONE_STARTS,
-        help=f"shared: the machine's backbone pretrained on every task; own: pretrained on this run's demos {recipe}",
-    )
-    p.add_argument(
-        "--pretrain-steps",
-        type=non_negative_int,
-        help=f"pretraining steps of an own backbone, 0: a random backbone {recipe}",
-    )
-    p.add_argument("--pretrain-camera", choices=CAMERA_NAMES, help=f"the camera that pretrains the backbone {recipe}")
-    p.add_argument("--camera-height", type=positive_int, help=recipe)
-    p.add_argument("--camera-width", type=positive_int, help=recipe)
-    p.add_argument("--train-config", type=existing_file, help=f"a lerobot-train config {recipe}")
-    p.add_argument("--train-steps", type=positive_int, help=recipe)
-    p.add_argument("--batch-size", type=positive_int, help=recipe)
-    p.add_argument("--device", default="auto", choices=("auto", "cpu", "cuda", "mps"), help="auto: cuda if present")
-    p.add_argument("--eval-episodes", type=positive_int, help=recipe)
-    p.add_argument(
-        "--eval-seed", type=non_negative_int, default=100_000, help="evaluation scenes never seen in training"
-    )
-    p.add_argument(
-        "--n-action-steps",
-        type=positive_int,
-        help=f"actions executed per inference at eval, 1 = re-infer every 20 ms step as in the paper {recipe}",
-    )
-    args = p.parse_args(argv)
-    args.recipe = _resolve_recipe(args)
-    if args.train_config is None:
-        args.train_config = args.recipe.train_config_path()
-    if args.output_dir is None:
-        args.output_dir = Path("outputs/demo") / f"{args.task}_{POLICY_STYLES[args.policy_style][1]}"
-    if args.seed + args.gen_jobs * SHARD_SEED_STRIDE > args.eval_seed:
-        p.error(
-            f"argument --eval-seed: {args.eval_seed} is within the demonstration seeds "
-            f"({args.seed} to {args.seed + args.gen_jobs * SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
-        )
-    policy = json.loads(args.train_config.read_text()).get("policy", {})
-    chunk_size = int(args.recipe.train_overrides.get("policy.chunk_size", policy.get("chunk_size", 100)))
-    cameras = policy.get("camera_names", list(CAMERA_NAMES))
-    if args.backbone == "shared":
-        spec = shared_backbone_spec(args.recipes)
-        if (spec.camera_height, spec.camera_width) != (args.camera_height, args.camera_width):
-            p.error(
-                f"argument --backbone: the shared backbone sees {spec.camera_height} x {spec.camera_width} images, "
-                f"not {args.camera_height} x {args.camera_width}; use --backbone own"
+    # New, empty, or an earlier demo's folder (its dataset is resumed); default outputs/demo/<task>_<BW|VP>.
+    output_dir: Path | None = flag(None, check=output_dir_check("dataset"))
+    task: str = flag("peg_insertion", check=one_of(sorted(OPERATORS)))
+    # bilateral: bilateral demonstrations, wrench actions (BW); vr: VR demonstrations, pose actions (VP).
+    policy_style: str = flag("bilateral", check=one_of(sorted(POLICY_STYLES)))
+    # Also record the result in <dir>/<task>.json.
+    results_dir: Path | None = None
+    # A learning recipes file (default: the packaged configs/learning_recipes.json).
+    recipes: Path | None = flag(None, check=existing_file)
+    # Scripted demonstrations to generate.
+    episodes: int | None = flag(None, check=unless_none(positive))
+    # Demonstration scenes start from this seed.
+    seed: int = flag(0, check=non_negative)
+    # Demonstrations generated side by side, about one per core (shard k from seed + k * SHARD_SEED_STRIDE).
+    gen_jobs: int = flag(2, check=positive)
+    # shared: the machine's backbone pretrained on every task; own: pretrained on this run's demonstrations.
+    backbone: str | None = flag(None, check=unless_none(one_of(BACKBONE_STARTS)))
+    # Pretraining steps of an own backbone; 0: a random backbone.
+    pretrain_steps: int | None = flag(None, check=unless_none(non_negative))
+    # The camera that pretrains the backbone.
+    pretrain_camera: str | None = flag(None, check=unless_none(one_of(CAMERA_NAMES)))
+    camera_height: int | None = flag(None, check=unless_none(positive))
+    camera_width: int | None = flag(None, check=unless_none(positive))
+    # A lerobot-train config.
+    train_config: Path | None = flag(None, check=existing_file)
+    train_steps: int | None = flag(None, check=unless_none(positive))
+    batch_size: int | None = flag(None, check=unless_none(positive))
+    # auto: cuda if present.
+    device: str = flag("auto", check=one_of(("auto", "cpu", "cuda", "mps")))
+    eval_episodes: int | None = flag(None, check=unless_none(positive))
+    # Evaluation scenes, never seen in training.
+    eval_seed: int = flag(100_000, check=non_negative)
+    # Actions executed per inference at evaluation; 1 re-infers every 20 ms step, as in the paper.
+    n_action_steps: int | None = flag(None, check=unless_none(positive))
+
+    def check(self) -> None:
+        """Resolve the recipe (every unset stage setting takes its value) and check the settings together."""
+        self.recipe = _resolve_recipe(self)
+        if self.train_config is None:
+            self.train_config = self.recipe.train_config_path()
+        if self.output_dir is None:
+            self.output_dir = Path("outputs/demo") / f"{self.task}_{POLICY_STYLES[self.policy_style][1]}"
+        if self.seed + self.gen_jobs * SHARD_SEED_STRIDE > self.eval_seed:
+            raise ValueError(
+                f"argument --eval_seed: {self.eval_seed} is within the demonstration seeds "
+                f"({self.seed} to {self.seed + self.gen_jobs * SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
             )
-        args.pretrain_camera = spec.pretraining.camera
-        if max(spec.seed, args.eval_seed) < min(spec.seed + SHARD_SEED_STRIDE, args.eval_seed + args.eval_episodes):
-            p.error(
-                f"argument --eval-seed: scenes {args.eval_seed}+ overlap the shared backbone's scenes "
-                f"({spec.seed} to {spec.seed + SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
+        policy = json.loads(self.train_config.read_text()).get("policy", {})
+        chunk_size = int(self.recipe.train_overrides.get("policy.chunk_size", policy.get("chunk_size", 100)))
+        cameras = policy.get("camera_names", list(CAMERA_NAMES))
+        if self.backbone == "shared":
+            spec = shared_backbone_spec(self.recipes)
+            if (spec.camera_height, spec.camera_width) != (self.camera_height, self.camera_width):
+                raise ValueError(
+                    f"argument --backbone: the shared backbone sees {spec.camera_height} x {spec.camera_width} "
+                    f"images, not {self.camera_height} x {self.camera_width}; use --backbone own"
+                )
+            self.pretrain_camera = spec.pretraining.camera
+            scenes_end = self.eval_seed + self.eval_episodes
+            if max(spec.seed, self.eval_seed) < min(spec.seed + SHARD_SEED_STRIDE, scenes_end):
+                raise ValueError(
+                    f"argument --eval_seed: scenes {self.eval_seed}+ overlap the shared backbone's scenes "
+                    f"({spec.seed} to {spec.seed + SHARD_SEED_STRIDE}); evaluation scenes must be unseen"
+                )
+        if self.pretrain_camera not in cameras and (self.backbone == "shared" or self.pretrain_steps):
+            raise ValueError(
+                f"argument --pretrain_camera: the policy of {self.train_config} does not see "
+                f"{self.pretrain_camera!r} (its cameras: {cameras}); choose one of them or --backbone own "
+                "--pretrain_steps 0"
             )
-    if args.pretrain_camera not in cameras and (args.backbone == "shared" or args.pretrain_steps):
-        p.error(
-            f"argument --pretrain-camera: the policy of {args.train_config} does not see {args.pretrain_camera!r} "
-            f"(its cameras: {cameras}); choose one of them or --backbone own --pretrain-steps 0"
-        )
-    if args.n_action_steps > chunk_size:
-        p.error(f"argument --n-action-steps: {args.n_action_steps} exceeds the policy's chunk_size ({chunk_size})")
-    return args
+        if self.n_action_steps > chunk_size:
+            raise ValueError(
+                f"argument --n_action_steps: {self.n_action_steps} exceeds the policy's chunk_size ({chunk_size})"
+            )
 
 
-def _resolve_recipe(args: argparse.Namespace) -> LearningRecipe:
+def parse_args(argv: list[str] | None = None) -> DemoConfig:
+    return parse_config(DemoConfig, argv, "wrench-act-demo")
+
+
+def _resolve_recipe(args: "DemoConfig") -> LearningRecipe:
     """The task's recipe with every stage argument given on the command line in place of its value; the
     resolved values are also set on `args`."""
     given = {name: getattr(args, name) for name in RECIPE_ARGUMENTS if getattr(args, name) is not None}
@@ -197,7 +195,7 @@ def main(argv: list[str] | None = None) -> None:
     run("wrench-act-demo", lambda: demo(args))
 
 
-def demo(args: argparse.Namespace) -> None:
+def demo(args: DemoConfig) -> None:
     out = args.output_dir.resolve()
     out.mkdir(parents=True, exist_ok=True)
     device = _device(args.device)
@@ -302,7 +300,7 @@ def demo(args: argparse.Namespace) -> None:
     print(report)
 
 
-def _backbone_stage(args: argparse.Namespace, out: Path, repo_id: str, dataset_root: Path) -> Path | None:
+def _backbone_stage(args: DemoConfig, out: Path, repo_id: str, dataset_root: Path) -> Path | None:
     """The weights the policy's backbone starts from (None: random), and `args.backbone_record` saying which."""
     if args.backbone == "shared":
         from wrench_act.scripts.shared_backbone import backbone_path, ensure_shared_backbone
@@ -316,7 +314,7 @@ def _backbone_stage(args: argparse.Namespace, out: Path, repo_id: str, dataset_r
         return path
     path = out / "backbone" / f"{args.pretrain_camera}.safetensors"
     if args.pretrain_steps == 0:
-        print("[2/4] no backbone pretraining (--pretrain-steps 0)", flush=True)
+        print("[2/4] no backbone pretraining (--pretrain_steps 0)", flush=True)
         args.backbone_record = {"start": "random"}
         return None
     if path.exists():
@@ -333,7 +331,7 @@ def _backbone_stage(args: argparse.Namespace, out: Path, repo_id: str, dataset_r
                 sys.executable,  # the very installation this command runs from
                 "-m",
                 "wrench_act.scripts.pretrain_backbone",
-                f"--repo-id={repo_id}",
+                f"--repo_id={repo_id}",
                 f"--root={dataset_root}",
                 f"--output={path}",
                 f"--camera={args.pretrain_camera}",
@@ -352,7 +350,7 @@ def _brief(report: dict) -> dict:
     return {k: report[k] for k in keys if k in report}
 
 
-def measured_result(out: Path, episode_log: Path, timings: dict[str, float], args: argparse.Namespace) -> dict:
+def measured_result(out: Path, episode_log: Path, timings: dict[str, float], args: DemoConfig) -> dict:
     """What this run measured and how: recipe, seeds, wall times, success with its 95 % Wilson interval, the
     median per-episode 99th-percentile contact force [N], per-episode outcomes, commit and versions."""
     import numpy as np
@@ -427,7 +425,7 @@ def summarize(
     checkpoint: Path,
     eval_dir: Path,
     episode_log: Path,
-    args: argparse.Namespace,
+    args: DemoConfig,
 ) -> str:
     """The result in a few lines, also written to report.md."""
     ev = result["eval"]

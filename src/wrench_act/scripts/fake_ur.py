@@ -2,44 +2,43 @@
 
 The unmodified `ur_rtde` wheel connects to it as to a real robot (RTDE 30004, dashboard 29999, script 30003),
 so the real-hardware drivers of wrench_act can be rehearsed with contact physics and an F/T sensor. Two fakes
-run side by side on two addresses: `127.0.0.1` (follower) and `127.0.0.2` (leader, with `--follower-host
+run side by side on two addresses: `127.0.0.1` (follower) and `127.0.0.2` (leader, with `--follower_host
 127.0.0.1`: a scripted person pushes its Axia80 handle, served as a Net F/T on port 49152). Stop with Ctrl-C.
 """
 
-import argparse
 import logging
 import signal
 import threading
+from dataclasses import dataclass
 
 from wrench_act.fake_ur.server import FakeUR, FakeURConfig
+from wrench_act.scripts.cli_args import flag, loopback_host, non_negative, one_of, parse_config, positive
 from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.tasks import TASKS
 
 
-def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    from wrench_act.scripts.cli_args import CliParser, loopback_host, non_negative_int, positive_int
+@dataclass
+class FakeURCommand:
+    """The flags of `wrench-act-fake-ur`."""
 
-    p = CliParser(prog="wrench-act-fake-ur", description=__doc__.splitlines()[0])
-    p.add_argument("--host", default="127.0.0.1", type=loopback_host, help="loopback address to serve on (127.x.x.x)")
-    p.add_argument("--role", default="follower", choices=("follower", "leader"))
-    p.add_argument("--task", default="peg_insertion", choices=sorted(TASKS))
-    p.add_argument(
-        "--follower-host",
-        default=None,
-        type=loopback_host,
-        help="leader only: the follower fake whose scene the scripted person at the handle watches",
-    )
-    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the first episode's scene")
-    p.add_argument("--camera-height", type=positive_int, default=240, help="camera images (pixels)")
-    p.add_argument("--camera-width", type=positive_int, default=320)
-    p.add_argument(
-        "--send",
-        metavar="COMMAND",
-        default=None,
-        help="do not serve: send one dashboard command (e.g. 'fake protective_stop') to --host, print the reply",
-    )
-    p.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
-    return p.parse_args(argv)
+    # Loopback address to serve on (127.x.x.x).
+    host: str = flag("127.0.0.1", check=loopback_host)
+    role: str = flag("follower", check=one_of(("follower", "leader")))
+    task: str = flag("peg_insertion", check=one_of(sorted(TASKS)))
+    # Leader only: the follower fake whose scene the scripted person at the handle watches.
+    follower_host: str | None = flag(None, check=loopback_host)
+    # Seed of the first episode's scene.
+    seed: int = flag(0, check=non_negative)
+    # Camera images (pixels).
+    camera_height: int = flag(240, check=positive)
+    camera_width: int = flag(320, check=positive)
+    # Do not serve: send one dashboard command (e.g. 'fake protective_stop') to --host and print the reply.
+    send: str | None = None
+    log_level: str = flag("INFO", check=one_of(("DEBUG", "INFO", "WARNING", "ERROR")))
+
+
+def parse_args(argv: list[str] | None) -> FakeURCommand:
+    return parse_config(FakeURCommand, argv, "wrench-act-fake-ur")
 
 
 def send(host: str, command: str, timeout_s: float = 2.5) -> str:

@@ -14,11 +14,22 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from lerobot.configs.video import VALID_VIDEO_CODECS
+
 from wrench_act.features import OBJECT_LABELS_FEATURE, ORACLE_STATE_FEATURE, oracle_state_feature
 from wrench_act.ffmpeg_log import quiet_ffmpeg_info
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.scripts.cli_args import InputError
+from wrench_act.scripts.cli_args import (
+    InputError,
+    flag,
+    non_negative,
+    one_of,
+    output_dir,
+    parse_config,
+    positive,
+)
 from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.sim.operators import OPERATORS, VR_OPERATORS
 from wrench_act.sim.tasks import make_task
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
@@ -32,29 +43,33 @@ SHARDS_FILE = "wrench_act_shards.json"
 # Shard k of a sharded generation draws its scenes from seed + k * SHARD_SEED_STRIDE on: disjoint from the other
 # shards' as long as no shard needs this many attempts.
 SHARD_SEED_STRIDE = 10_000
+# LeRobot's encoders, and AV1 by name.
+VIDEO_CODECS = tuple(sorted(VALID_VIDEO_CODECS | {"av1"}))
 
 
 @dataclass
 class GenerateConfig:
-    """What to generate and where."""
+    """What to generate and where (the flags of `wrench-act-generate`)."""
 
+    # Dataset repo id, e.g. local/peg_insertion_bilateral.
     repo_id: str
-    root: Path
-    task: str = "peg_insertion"
+    # Dataset directory: created, or resumed when an earlier run of this command made it.
+    root: Path = flag(check=output_dir(f"meta/{PROGRESS_FILE}"))
+    task: str = flag("peg_insertion", check=one_of(sorted(OPERATORS)))
     # "bilateral" (wrench actions, ur5e_bilateral_leader) or "vr" (pose actions, ur5e_vr_pose).
-    style: str = "bilateral"
-    num_episodes: int = 50
-    seed: int = 0
-    fps: int = 50
-    camera_height: int = 96
-    camera_width: int = 128
+    style: str = flag("bilateral", check=one_of(STYLES))
+    num_episodes: int = flag(50, check=positive)
+    seed: int = flag(0, check=non_negative)
+    fps: int = flag(50, check=positive)
+    camera_height: int = flag(96, check=positive)
+    camera_width: int = flag(128, check=positive)
     # Simulated time the operator keeps the part seated after success before the episode ends (s).
-    hold_after_success_s: float = 0.5
+    hold_after_success_s: float = flag(0.5, check=non_negative)
     # Keep failed attempts too (they are usually discarded from demonstration data).
     keep_failures: bool = False
     # H.264 rather than LeRobot's AV1 default: faster to encode and smaller at these image sizes
     # (docs/performance.md); torchcodec decodes both.
-    vcodec: str = "h264"
+    vcodec: str = flag("h264", check=one_of(VIDEO_CODECS))
     # Also record `observation.environment_state`: the task's object positions from the simulator (oracle
     # perception, for experiments that separate learning the force behaviour from learning to see).
     oracle_state: bool = False
@@ -65,6 +80,12 @@ class GenerateConfig:
     private: bool = False
     # Show a progress bar (off when several datasets are generated side by side).
     progress: bool = True
+
+    def check(self) -> None:
+        """Rules across fields, for the command line."""
+        if self.style == "vr" and self.task not in VR_OPERATORS:
+            vr_tasks = sorted(VR_OPERATORS)
+            raise ValueError(f"argument --task: no VR operator for {self.task!r} (with --style vr: {vr_tasks})")
 
 
 def _features(robot: UR5eFollower) -> dict:
@@ -309,60 +330,7 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
 
 
 def parse_args(argv: list[str] | None = None) -> GenerateConfig:
-    from lerobot.configs.video import VALID_VIDEO_CODECS
-
-    from wrench_act.scripts.cli_args import CliParser, non_negative_int, output_dir, positive_int
-    from wrench_act.sim.operators import OPERATORS, VR_OPERATORS
-
-    p = CliParser(prog="wrench-act-generate", description=__doc__.splitlines()[0])
-    p.add_argument("--repo-id", required=True, help="dataset repo id, e.g. local/peg_insertion_bilateral")
-    p.add_argument(
-        "--root",
-        required=True,
-        type=output_dir(f"meta/{PROGRESS_FILE}"),
-        help="dataset directory (created, or resumed when an earlier run of this command made it)",
-    )
-    p.add_argument("--task", default=GenerateConfig.task, choices=sorted(OPERATORS))
-    p.add_argument("--style", default=GenerateConfig.style, choices=STYLES)
-    p.add_argument("--num-episodes", type=positive_int, default=GenerateConfig.num_episodes)
-    p.add_argument("--seed", type=non_negative_int, default=GenerateConfig.seed)
-    p.add_argument("--camera-height", type=positive_int, default=GenerateConfig.camera_height)
-    p.add_argument("--camera-width", type=positive_int, default=GenerateConfig.camera_width)
-    p.add_argument("--vcodec", default=GenerateConfig.vcodec, choices=sorted(VALID_VIDEO_CODECS | {"av1"}))
-    p.add_argument("--keep-failures", action="store_true")
-    p.add_argument(
-        "--oracle-state",
-        action="store_true",
-        help="also record observation.environment_state, the task's object positions from the simulator "
-        "(oracle perception for experiments; the robot has no such input)",
-    )
-    p.add_argument(
-        "--object-labels",
-        action="store_true",
-        help=f"also record {OBJECT_LABELS_FEATURE}, the same object positions as labels that no policy takes as "
-        "an input (they pretrain the camera backbone)",
-    )
-    p.add_argument("--push-to-hub", action="store_true")
-    p.add_argument("--private", action="store_true")
-    a = p.parse_args(argv)
-    if a.style == "vr" and a.task not in VR_OPERATORS:
-        p.error(f"argument --task: no VR operator for {a.task!r} (with --style vr choose from {sorted(VR_OPERATORS)})")
-    return GenerateConfig(
-        repo_id=a.repo_id,
-        root=a.root,
-        task=a.task,
-        style=a.style,
-        num_episodes=a.num_episodes,
-        seed=a.seed,
-        camera_height=a.camera_height,
-        camera_width=a.camera_width,
-        vcodec=a.vcodec,
-        keep_failures=a.keep_failures,
-        oracle_state=a.oracle_state,
-        object_labels=a.object_labels,
-        push_to_hub=a.push_to_hub,
-        private=a.private,
-    )
+    return parse_config(GenerateConfig, argv, "wrench-act-generate")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -4,7 +4,7 @@ For each of the paper's five tasks it generates a bilateral dataset (wrench acti
 actions) of the same size with `wrench-act-generate`, several datasets side by side, and writes what each cost:
 episodes, attempts, simulated and wall-clock seconds, minutes per 100 episodes and bytes on disk
 (`<root>/study_generation.json`, one entry per run). Each finished dataset is opened with stock `LeRobotDataset`
-and its last frame decoded. Every dataset is resumable, so rerunning with a larger `--num-episodes` extends them
+and its last frame decoded. Every dataset is resumable, so rerunning with a larger `--num_episodes` extends them
 all, and that run's entry covers the episodes it added.
 
 With `--convert` every dataset is also converted to the other action space through the impedance model
@@ -12,7 +12,6 @@ With `--convert` every dataset is also converted to the other action space throu
 `<task>_bilateral_pose`, `<task>_vr` (pose) and `<task>_vr_wrench`.
 """
 
-import argparse
 import json
 import logging
 import os
@@ -20,16 +19,43 @@ import platform
 import shutil
 import time
 from concurrent.futures import as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.scripts.cli_args import flag, non_negative, one_of, output_dir, parse_config, positive
 from wrench_act.scripts.convert import convert_dataset
-from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, GenerateConfig, generate
+from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, VIDEO_CODECS, GenerateConfig, generate
 from wrench_act.scripts.worker_pool import worker_pool
 from wrench_act.sim.tasks import TASKS, TRAINING_TASKS
 
 REPORT_FILE = "study_generation.json"
+
+
+@dataclass
+class StudyDataConfig:
+    """The flags of `wrench-act-generate-study`."""
+
+    # One sub-directory per dataset.
+    root: Path = flag(Path("data/study"), check=output_dir(REPORT_FILE))
+    # Repo id = prefix + <task>_<style>.
+    repo_prefix: str = "local/wrench_act_"
+    # Episodes per task and style (the paper: 200-300).
+    num_episodes: int = flag(200, check=positive)
+    tasks: list[str] = flag(default_factory=lambda: list(TRAINING_TASKS), check=one_of(TRAINING_TASKS))
+    styles: list[str] = flag(default_factory=lambda: list(STYLES), check=one_of(STYLES))
+    seed: int = flag(GenerateConfig.seed, check=non_negative)
+    # Datasets generated side by side (about one per core).
+    jobs: int = flag(2, check=positive)
+    camera_height: int = flag(GenerateConfig.camera_height, check=positive)
+    camera_width: int = flag(GenerateConfig.camera_width, check=positive)
+    vcodec: str = flag(GenerateConfig.vcodec, check=one_of(VIDEO_CODECS))
+    # Also convert every dataset to the other action space.
+    convert: bool = False
+    # Push each dataset once it is complete.
+    push_to_hub: bool = False
+    private: bool = False
 
 
 def dataset_name(task: str, style: str) -> str:
@@ -123,7 +149,7 @@ def convert_one(record: dict, study_root: Path, repo_prefix: str) -> dict:
     }
 
 
-def study_configs(args: argparse.Namespace) -> list[GenerateConfig]:
+def study_configs(args: StudyDataConfig) -> list[GenerateConfig]:
     """One config per task and style, longest time limits first so that parallel workers finish together."""
     tasks = sorted(args.tasks, key=lambda t: -TASKS[t].time_limit_s)
     return [
@@ -146,7 +172,7 @@ def study_configs(args: argparse.Namespace) -> list[GenerateConfig]:
     ]
 
 
-def generate_study(args: argparse.Namespace) -> dict:
+def generate_study(args: StudyDataConfig) -> dict:
     """Generate every dataset, `args.jobs` at a time; returns and writes the report."""
     args.root.mkdir(parents=True, exist_ok=True)
     report_path = args.root / REPORT_FILE
@@ -229,26 +255,8 @@ def format_report(report: dict) -> str:
     return "\n".join(lines)
 
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    from wrench_act.scripts.cli_args import CliParser, non_negative_int, output_dir, positive_int
-
-    p = CliParser(prog="wrench-act-generate-study", description=__doc__.splitlines()[0])
-    p.add_argument(
-        "--root", type=output_dir(REPORT_FILE), default=Path("data/study"), help="one sub-directory per dataset"
-    )
-    p.add_argument("--repo-prefix", default="local/wrench_act_", help="repo id = prefix + <task>_<style>")
-    p.add_argument("--num-episodes", type=positive_int, default=200, help="per task and style (the paper: 200-300)")
-    p.add_argument("--tasks", nargs="+", default=list(TRAINING_TASKS), choices=list(TRAINING_TASKS))
-    p.add_argument("--styles", nargs="+", default=list(STYLES), choices=list(STYLES))
-    p.add_argument("--seed", type=non_negative_int, default=GenerateConfig.seed)
-    p.add_argument("--jobs", type=positive_int, default=2, help="datasets generated side by side (about one per core)")
-    p.add_argument("--camera-height", type=positive_int, default=GenerateConfig.camera_height)
-    p.add_argument("--camera-width", type=positive_int, default=GenerateConfig.camera_width)
-    p.add_argument("--vcodec", default=GenerateConfig.vcodec)
-    p.add_argument("--convert", action="store_true", help="also convert every dataset to the other action space")
-    p.add_argument("--push-to-hub", action="store_true", help="push each dataset once it is complete")
-    p.add_argument("--private", action="store_true")
-    return p.parse_args(argv)
+def parse_args(argv: list[str] | None = None) -> StudyDataConfig:
+    return parse_config(StudyDataConfig, argv, "wrench-act-generate-study")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,54 +1,65 @@
 """`wrench-act-pretrain-backbone`: pretrain ACT's ResNet on a twin dataset to locate the task's objects.
 
 Reads one camera's frames and the object positions of a local dataset recorded with `wrench-act-generate
---object-labels`, trains the ResNet to regress each object's position relative to the TCP, and writes the trunk
+--object_labels`, trains the ResNet to regress each object's position relative to the TCP, and writes the trunk
 as a `.safetensors` file for `lerobot-train --policy.pretrained_backbone_weights_path=...`, with a JSON report
 (held-out localisation error in mm) beside it. See `wrench_act.policies.wrench_act.backbone_pretraining`.
 """
 
 import logging
+from dataclasses import dataclass
+from pathlib import Path
 
+from wrench_act.features import CAMERA_NAMES
 from wrench_act.policies.wrench_act.backbone_pretraining import BackbonePretrainingConfig
+from wrench_act.scripts.cli_args import (
+    InputError,
+    check_fields,
+    dataset_dir,
+    flag,
+    new_file,
+    non_negative,
+    one_of,
+    parse_config,
+    positive,
+    run,
+)
+
+
+@dataclass(kw_only=True)
+class PretrainBackboneCommand(BackbonePretrainingConfig):
+    """The flags of `wrench-act-pretrain-backbone`: the dataset, the output file, and the pretraining's own."""
+
+    # The dataset's repo id.
+    repo_id: str
+    # A local dataset folder (never the hub).
+    root: Path = flag(check=dataset_dir)
+    # A new .safetensors file.
+    output: Path = flag(check=new_file(".safetensors"))
+
+    def check(self) -> None:
+        check_fields(
+            self,
+            {
+                "camera": one_of(CAMERA_NAMES),
+                "frame_stride": positive,
+                "holdout_fraction": non_negative,
+                "steps": positive,
+                "batch_size": positive,
+                "lr": positive,
+                "torch_threads": positive,
+                "vision_backbone": one_of(("resnet18", "resnet34", "resnet50")),
+            },
+        )
+
+    def pretraining(self) -> BackbonePretrainingConfig:
+        names = BackbonePretrainingConfig.__dataclass_fields__
+        return BackbonePretrainingConfig(**{name: getattr(self, name) for name in names})
 
 
 def main(argv: list[str] | None = None) -> None:
-    from wrench_act.features import CAMERA_NAMES
-    from wrench_act.scripts.cli_args import (
-        CliParser,
-        InputError,
-        dataset_dir,
-        new_file,
-        positive_float,
-        positive_int,
-        run,
-    )
-
-    d = BackbonePretrainingConfig()
-    p = CliParser(prog="wrench-act-pretrain-backbone", description=__doc__.splitlines()[0])
-    p.add_argument("--repo-id", required=True, help="the dataset's repo id")
-    p.add_argument("--root", required=True, type=dataset_dir, help="a local dataset folder (never the hub)")
-    p.add_argument("--output", required=True, type=new_file(".safetensors"), help="a new .safetensors file")
-    p.add_argument("--camera", default=d.camera, choices=CAMERA_NAMES)
-    p.add_argument("--steps", type=positive_int, default=d.steps)
-    p.add_argument("--batch-size", type=positive_int, default=d.batch_size)
-    p.add_argument("--frame-stride", type=positive_int, default=d.frame_stride)
-    p.add_argument("--lr", type=positive_float, default=d.lr)
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument(
-        "--torch-threads", type=positive_int, default=d.torch_threads, help="part of the result (float sums)"
-    )
-    p.add_argument("--vision-backbone", default=d.vision_backbone, choices=("resnet18", "resnet34", "resnet50"))
-    a = p.parse_args(argv)
-    cfg = BackbonePretrainingConfig(
-        camera=a.camera,
-        frame_stride=a.frame_stride,
-        steps=a.steps,
-        batch_size=a.batch_size,
-        lr=a.lr,
-        seed=a.seed,
-        vision_backbone=a.vision_backbone,
-        torch_threads=a.torch_threads,
-    )
+    a = parse_config(PretrainBackboneCommand, argv, "wrench-act-pretrain-backbone")
+    cfg = a.pretraining()
     logging.basicConfig(level=logging.INFO)
     # Importing LeRobot may already have given the root logger a handler at WARNING: show our progress anyway.
     logging.getLogger("wrench_act").setLevel(logging.INFO)

@@ -1,7 +1,7 @@
 """One camera backbone for every task's policies, pretrained once per machine on all tasks' demonstrations.
 
 `ensure_shared_backbone(spec)` returns the machine's backbone for `spec`, building it when it is missing: it
-generates a few labelled demonstrations of every task in each style (`wrench-act-generate --object-labels`,
+generates a few labelled demonstrations of every task in each style (`wrench-act-generate --object_labels`,
 several side by side), pretrains one ResNet to locate every task's objects relative to the TCP
 (`backbone_pretraining`, one output column per object coordinate of each task), writes the trunk into the cache
 and deletes the demonstrations. The cache folder is named after a hash of the spec, so every policy that asks

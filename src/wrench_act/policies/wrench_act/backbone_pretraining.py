@@ -5,7 +5,7 @@ randomly initialised ResNet-18 learns to locate a hole from ACT's action loss al
 budget. This recipe stands in for the ImageNet start: the same ResNet, trained to regress where each of the
 task's objects lies relative to the tool centre point, from one camera's frames of a demonstration dataset.
 
-Targets come from the dataset's `twin.object_positions` (recorded with `wrench-act-generate --object-labels`,
+Targets come from the dataset's `twin.object_positions` (recorded with `wrench-act-generate --object_labels`,
 outside the observation namespace): each object position [m] minus the TCP position `ee.x, ee.y, ee.z` [m], in
 the base frame, per frame. They are used for pretraining only: the policy built on these weights still takes
 only the robot's state and camera images as inputs. Images are normalised with ImageNet's mean and std, as ACT
@@ -152,7 +152,7 @@ def load_localisation_frames(dataset, camera: str, frame_stride: int) -> Localis
     if OBJECT_LABELS_FEATURE not in features:
         raise ValueError(
             f"the dataset has no {OBJECT_LABELS_FEATURE!r} to learn object positions from; record them with "
-            "`wrench-act-generate --object-labels`"
+            "`wrench-act-generate --object_labels`"
         )
     if image_key not in dataset.meta.video_keys:
         cameras = sorted(k.removeprefix(IMAGE_KEY_PREFIX) for k in dataset.meta.video_keys)

@@ -115,7 +115,7 @@ class WrenchACTConfig(ACTConfig):
     camera_names: list[str] = field(default_factory=lambda: list(CAMERA_NAMES))
     check_feature_layout: bool = True
     # Oracle perception, for experiments only: also take the dataset's `observation.environment_state` (the
-    # task's object positions from the simulator, `wrench-act-generate --oracle-state`) as an input. Off, a
+    # task's object positions from the simulator, `wrench-act-generate --oracle_state`) as an input. Off, a
     # dataset's environment state is ignored: the default policy sees only what the real robot has.
     use_oracle_state: bool = False
 
@@ -286,7 +286,7 @@ class WrenchACTConfig(ACTConfig):
         elif self.use_oracle_state and OBS_ENV_STATE not in dataset_features:
             raise ValueError(
                 f"use_oracle_state is set but the dataset has no `{OBS_ENV_STATE}`; generate it with "
-                "`wrench-act-generate --oracle-state`"
+                "`wrench-act-generate --oracle_state`"
             )
         problems = []
         action_names = list((dataset_features.get(ACTION) or {}).get("names") or [])
