@@ -126,7 +126,6 @@ def _ur_rtde_follower(
         build_follower_arm,
         kwargs,
         real.ur_rtde.process,
-        real.ur_rtde.max_cycle_gap_s,
     )
     cameras = make_cameras_from_configs(real.cameras)
     return arm, {name: DeviceCamera(cam) for name, cam in cameras.items()}
@@ -145,7 +144,6 @@ def _in_driver_process(
     factory: Callable,
     kwargs: dict,
     process: DriverProcessSettings,
-    max_cycle_gap_s: float,
 ):
     """The driver `factory(**kwargs)` builds, in its own process (a `process_class`) unless `process.enabled` is
     False. If that process ends without its stop sequence, the controller's program is stopped from its
@@ -158,8 +156,6 @@ def _in_driver_process(
         name,
         factory,
         kwargs,
-        # An ordinary call is answered within the driver's dead-man limit, or the driver is not keeping up.
-        reply_timeout_s=max_cycle_gap_s,
         settings=process,
         on_unexpected_exit=lambda: stop_program(robot_ip, timeout_s=process.exit_timeout_s),
     )
@@ -201,7 +197,6 @@ def _ur_rtde_leader(
         UrRtdeLeaderArm,
         kwargs,
         leader.process,
-        leader.max_cycle_gap_s,
     )
 
 

@@ -14,9 +14,13 @@ class DriverProcessSettings:
     connect_timeout_s: float = 30.0
     # Bound on stop and disconnect (force mode ends, the arm comes to rest, the script stops); then it is killed.
     exit_timeout_s: float = 5.0
+    # Bound on an ordinary call's reply; then the driver process counts as hung and is killed. Longer than a host
+    # scheduling hiccup, so a healthy driver is not killed for one: the arm's safety does not rest on it (the
+    # driver loop's own dead-man and the controller's watchdog end force mode within 0.1 s).
+    reply_timeout_s: float = 0.4
 
     def __post_init__(self) -> None:
-        if min(self.connect_timeout_s, self.exit_timeout_s) <= 0.0:
+        if min(self.connect_timeout_s, self.exit_timeout_s, self.reply_timeout_s) <= 0.0:
             raise ValueError("driver process timeouts must be positive")
 
 

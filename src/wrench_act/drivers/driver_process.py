@@ -55,9 +55,8 @@ class DriverProcess:
     """An arm whose driver runs in a child process, built there by `factory(**kwargs)`; the two subclasses below
     expose one role each.
 
-    `factory` and `kwargs` must pickle (a module-level function and config dataclasses). `reply_timeout_s` bounds an
-    ordinary call (the driver's dead-man limit); the settings bound connect and stop/disconnect, which wait on the
-    controller. `on_unexpected_exit` runs (from a watcher thread) as soon as the process ends other than through
+    `factory` and `kwargs` must pickle (a module-level function and config dataclasses). The settings bound an
+    ordinary call's reply, connect, and stop/disconnect (which wait on the controller). `on_unexpected_exit` runs (from a watcher thread) as soon as the process ends other than through
     `disconnect`: the place to stop the controller's program by another route.
     """
 
@@ -66,13 +65,12 @@ class DriverProcess:
         name: str,
         factory: Callable[..., Any],
         kwargs: dict[str, Any],
-        reply_timeout_s: float,
         settings: DriverProcessSettings,
         on_unexpected_exit: Callable[[], None] | None = None,
     ) -> None:
         self.name = name
         self._recipe = pickle.dumps((factory, kwargs))
-        self.reply_timeout_s = reply_timeout_s
+        self.reply_timeout_s = settings.reply_timeout_s
         self.connect_timeout_s = settings.connect_timeout_s
         self.stop_timeout_s = settings.exit_timeout_s
         self._proc: subprocess.Popen | None = None
