@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 
+from tests.cli import wait_until
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import LeaderSettings, UrRtdeSettings
@@ -145,3 +146,14 @@ def test_leader_stops_mirroring_a_follower_in_protective_stop(pair) -> None:
         teleop.get_action()
     status = dashboard(LEADER, "fake status")
     assert "motion servo" not in status, f"the leader still servos: {status}"
+
+
+def test_leader_latches_a_fault_when_the_follower_s_program_stops(pair) -> None:
+    """The follower's driver ends its program (here: it disconnects): the leader stops servoing, and its next
+    action is an error naming why, not a handle push that no follower executes."""
+    teleop, robot = pair
+    teleoperate(teleop, robot, 0.2)
+    robot.disconnect()
+    wait_until(lambda: "motion servo" not in dashboard(LEADER, "fake status"), 2.0, "the leader to stop servoing")
+    with pytest.raises(SafetyFaultError, match="follower's program stopped"):
+        teleop.get_action()

@@ -105,7 +105,9 @@ class UrRtdeLeaderArm:
             target = list(self._follower.getActualTCPPose())
             if not self._control.moveL(target, s.approach_speed_m_s, s.approach_acceleration_m_s2):
                 raise SafetyFaultError(f"leader UR5e {self.leader_ip}: moveL to the follower's pose was refused")
-            self._control.setWatchdog(s.controller_watchdog_hz)
+            if not self._control.setWatchdog(s.controller_watchdog_hz):
+                hz = s.controller_watchdog_hz
+                raise SafetyFaultError(f"leader UR5e {self.leader_ip}: setWatchdog({hz} Hz) was refused")
         except RuntimeError as exc:
             self._close()
             raise ArmConnectionLostError(f"leader {self.leader_ip} / follower {self.follower_ip}: {exc}") from exc
@@ -138,13 +140,9 @@ class UrRtdeLeaderArm:
                 )
             follower_playing = follower.getRuntimeState() == RUNTIME_PLAYING
             if problem is None and follower_was_playing and not follower_playing:
-                # The follower left force mode (its driver stopped): nothing to mirror any more.
-                logger.info(
-                    "leader UR5e %s: the follower's program stopped; the leader stops mirroring", self.leader_ip
-                )
-                self._running.clear()
-                self._stop_controller()
-                return
+                # The follower left force mode (its driver stopped): nothing to mirror any more. Latched, so that the
+                # teleoperator's next action is an error rather than a push nobody executes.
+                problem = SafetyFaultError("the follower's program stopped")
             follower_was_playing = follower_was_playing or follower_playing
             stamp = self._receive.getTimestamp()
             if stamp != last_stamp:
