@@ -13,7 +13,7 @@ from tests.cli import wait_until
 from tests.fake_ur import dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import LeaderSettings, UrRtdeSettings
-from wrench_act.drivers.netft import FTSensorFault, FTSensorStale
+from wrench_act.drivers.netft import FTSensorFault, FTSensorStale, FTTareRefused
 from wrench_act.errors import SafetyFaultError
 from wrench_act.features import WRENCH_NAMES
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
@@ -157,3 +157,21 @@ def test_leader_latches_a_fault_when_the_follower_s_program_stops(pair) -> None:
     wait_until(lambda: "motion servo" not in dashboard(LEADER, "fake status"), 2.0, "the leader to stop servoing")
     with pytest.raises(SafetyFaultError, match="follower's program stopped"):
         teleop.get_action()
+
+
+def test_a_hand_shaking_the_handle_refuses_the_tare_with_its_own_error(fakes) -> None:
+    """Connecting while a hand rests on the handle and shakes it: the tare is refused and says why (a safety
+    fault naming the tare, not a lost link), and the leader is left without a program running."""
+    dashboard(LEADER, "fake clear_stops")
+    dashboard(LEADER, "fake push 0 0 0 0 0 0")
+    assert dashboard(LEADER, "fake tremor 1.0").startswith("fake: tremor")
+    teleop = UR5eBilateralLeader(
+        UR5eBilateralLeaderConfig(backend="ur_rtde", leader_ip=LEADER, follower_ip=FOLLOWER, leader=LOOSE_LEADER)
+    )
+    try:
+        with pytest.raises(FTTareRefused, match="tare refused"):
+            teleop.connect()
+    finally:
+        dashboard(LEADER, "fake tremor 0")
+    assert not teleop.is_connected
+    assert "motion servo" not in dashboard(LEADER, "fake status")

@@ -56,8 +56,9 @@ class DriverProcess:
     expose one role each.
 
     `factory` and `kwargs` must pickle (a module-level function and config dataclasses). The settings bound an
-    ordinary call's reply, connect, and stop/disconnect (which wait on the controller). `on_unexpected_exit` runs (from a watcher thread) as soon as the process ends other than through
-    `disconnect`: the place to stop the controller's program by another route.
+    ordinary call's reply, connect, and stop/disconnect (which wait on the controller). `on_unexpected_exit` runs
+    (from a watcher thread) as soon as the process ends other than through `disconnect`: the place to stop the
+    controller's program by another route.
     """
 
     def __init__(

@@ -121,12 +121,12 @@ class UrRtdeFollowerArm:
             if self.gripper is not None:
                 self.gripper.connect()
                 self.gripper.activate()
-        except RuntimeError as exc:
-            self._close_interfaces()
-            raise ArmConnectionLostError(f"UR5e at {self.robot_ip}: {exc}") from exc
-        except WrenchActError:
+        except WrenchActError:  # before RuntimeError: a SafetyFaultError (a refused zeroing, ...) is one too
             self._close_interfaces()
             raise
+        except RuntimeError as exc:  # ur_rtde's own: the link
+            self._close_interfaces()
+            raise ArmConnectionLostError(f"UR5e at {self.robot_ip}: {exc}") from exc
         self._fault = None
         self.loop.clear()
         self._state = self._read(time.monotonic())

@@ -108,12 +108,12 @@ class UrRtdeLeaderArm:
             if not self._control.setWatchdog(s.controller_watchdog_hz):
                 hz = s.controller_watchdog_hz
                 raise SafetyFaultError(f"leader UR5e {self.leader_ip}: setWatchdog({hz} Hz) was refused")
-        except RuntimeError as exc:
-            self._close()
-            raise ArmConnectionLostError(f"leader {self.leader_ip} / follower {self.follower_ip}: {exc}") from exc
-        except WrenchActError:
+        except WrenchActError:  # before RuntimeError: a SafetyFaultError (a refused tare, ...) is one too
             self._close()
             raise
+        except RuntimeError as exc:  # ur_rtde's own: the link
+            self._close()
+            raise ArmConnectionLostError(f"leader {self.leader_ip} / follower {self.follower_ip}: {exc}") from exc
         self._fault = None
         self._last_cycle_end_s = time.monotonic()
         self._running.set()

@@ -57,6 +57,8 @@ class FakeUR:
         self.cameras: FakeCameraServer | None = None
         self.person: ScriptedPerson | None = None
         self._pushed = np.zeros(6)  # `fake push`: a known hand wrench on a leader's handle (base frame, N, Nm)
+        self._tremor_n = 0.0  # `fake tremor`: a resting hand's shake on the handle, per force axis (N)
+        self._tremor_rng = np.random.default_rng(config.twin.seed)
         if config.role == "follower":
             self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
             servers.append(self.cameras)
@@ -72,6 +74,7 @@ class FakeUR:
             servers.append(self.netft)
             self.dashboard.fake_commands.update(
                 push=self._push,
+                tremor=self._tremor,
                 netft_pause=self._netft_pause,
                 netft_resume=self._netft_resume,
                 netft_status=self._netft_status,
@@ -90,8 +93,19 @@ class FakeUR:
         self._pushed = np.array([float(v) for v in args])
         return f"fake: pushing {self._pushed.tolist()}"
 
+    def _tremor(self, args: list[str]) -> str:
+        """`fake tremor N`: a hand resting on the handle shakes it, each force axis uniform in [-N, N] newtons per
+        sample (0: still)."""
+        if len(args) != 1:
+            return "could not understand: 'fake tremor' needs the amplitude in N"
+        self._tremor_n = abs(float(args[0]))
+        return f"fake: tremor {self._tremor_n} N"
+
     def _pushed_sensor_wrench(self) -> np.ndarray:
-        return hand_wrench_to_sensor(self.controller, self._pushed)
+        hand = self._pushed.copy()
+        if self._tremor_n > 0.0:
+            hand[:3] += self._tremor_rng.uniform(-self._tremor_n, self._tremor_n, 3)
+        return hand_wrench_to_sensor(self.controller, hand)
 
     def _netft_pause(self, _: list[str]) -> str:
         self.netft.pause_stream()
