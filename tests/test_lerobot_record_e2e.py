@@ -139,7 +139,9 @@ def test_streaming_encoding_recording_also_starts_each_episode_from_a_fresh_scen
 def _rrd_entity_paths(path: Path) -> set[str]:
     from rerun.experimental import RrdReader
 
-    return {str(p).lstrip("/") for p in RrdReader(str(path)).store().schema().entity_paths()}
+    # The server's file has no footer (it is written as the stream arrives): read it as a stream.
+    store = RrdReader(str(path)).stream().collect()
+    return {str(p).lstrip("/") for p in store.schema().entity_paths()}
 
 
 def test_display_data_streams_every_action_state_and_camera_to_a_rerun_recording(recording: dict) -> None:
