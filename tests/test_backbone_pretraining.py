@@ -121,5 +121,5 @@ def test_dataset_without_object_labels_is_refused_in_one_line(tmp_path: Path) ->
         "--steps=1",
     )
     assert proc.returncode == 2, proc.stdout[-3000:]
-    assert "Traceback" not in proc.stdout and "--object-labels" in proc.stdout.splitlines()[-1]
+    assert "Traceback" not in proc.stdout and "--object_labels" in proc.stdout.splitlines()[-1]
     assert not (tmp_path / "bb.safetensors").exists()

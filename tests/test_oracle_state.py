@@ -177,5 +177,5 @@ def test_policy_with_a_camera_subset_sees_only_those_cameras(oracle_root: Path) 
 
 @pytest.mark.slow
 def test_oracle_policy_on_a_dataset_without_object_positions_says_how_to_record_them(plain_root: Path) -> None:
-    with pytest.raises(ValueError, match="--oracle-state"):
+    with pytest.raises(ValueError, match="--oracle_state"):
         _policy_inputs(plain_root, use_oracle_state=True)

@@ -20,7 +20,9 @@ import numpy as np
 
 logger = logging.getLogger(__name__)
 
-WARMUP_PERIODS = 2  # control periods of observations before an episode's clock starts
+# Observations before an episode's clock starts: at least the first, at most the second number, one a period apart,
+# until one takes less than a period (the cameras' first frames are slow: a GL context, a RealSense starting).
+WARMUP_PERIODS = (2, 25)
 MISSED_PERIODS_REPORTED = 20  # the summary lists the first this many missed periods (where in the episode)
 
 
@@ -70,11 +72,15 @@ def run_episode(
     action_names = list(robot.action_features)
     timing = EpisodeTiming()
     periods = math.ceil(duration_s * control_hz - 1e-9)
-    # Observations before time zero, a period apart: cameras deliver their first frames (a twin camera thread
-    # creates its OpenGL context and then renders a period behind, a RealSense starts streaming) outside the
+    # Observations before time zero, a period apart, until observing fits in a period: cameras deliver their
+    # first frames (a twin camera thread creates its OpenGL context, a RealSense starts streaming) outside the
     # episode's deadlines.
-    for _ in range(WARMUP_PERIODS):
+    fewest, most = WARMUP_PERIODS
+    for k in range(most):
+        observe_start_s = time.monotonic()
         robot.get_observation()
+        if k + 1 >= fewest and time.monotonic() - observe_start_s < period_s:
+            break
         time.sleep(period_s)
     start_s = time.monotonic()
     period = 0
