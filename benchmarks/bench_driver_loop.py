@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from wrench_act.provenance import write_result
+
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parents[1]
 FOLLOWER, LEADER = "127.0.0.71", "127.0.0.72"
@@ -113,11 +115,9 @@ def main() -> None:
         results["driver_alone"] = driver_alone(a.seconds)
         stack.enter_context(fake(LEADER, tmp / "leader.log", "--role", "leader", "--follower-host", FOLLOWER))
         results["driver_in_lerobot_record_3_cameras_240x320"] = inside_lerobot_record(a.seconds, tmp)
-    text = json.dumps(results, indent=2)
-    print(text)
+    print(json.dumps(results, indent=2))
     if a.out is not None:
-        a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(text + "\n")
+        write_result(a.out, results)
 
 
 if __name__ == "__main__":
