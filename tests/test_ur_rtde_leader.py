@@ -17,7 +17,7 @@ import pytest
 from tests.cli import run_cli, wait_until
 from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur, rtde_session
 from wrench_act.cameras import fake_ur_cameras
-from wrench_act.drivers.config_ur_rtde import LeaderSettings, UrRtdeSettings
+from wrench_act.drivers.config_ur_rtde import LeaderSettings, LeaderStreamSettings, UrRtdeSettings
 from wrench_act.drivers.netft import FTSensorFault, FTSensorStale, FTTareRefused
 from wrench_act.errors import SafetyFaultError
 from wrench_act.features import GRIPPER_NAME, WRENCH_NAMES
@@ -30,10 +30,14 @@ DEADBAND_N = LeaderSettings().force_deadband_n
 # Three processes with 500 Hz loops share this 2-core VM here (stalls of 110 ms seen): the dead-man limits are
 # loosened so that a scheduling stall never stops an arm mid-test (the follower's own faults are pinned in
 # test_ur_rtde_faults.py; the handle sensor's stall is still detected, at 0.3 s).
+# The pair's 500 Hz force path: the leader's driver streams each cycle's wrench to the follower's.
+STREAM = LeaderStreamSettings(host="127.0.0.1", port=30063)
 LOOSE_FOLLOWER = UrRtdeSettings(
-    max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, **PEG_PAYLOAD
+    max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM, **PEG_PAYLOAD
 )
-LOOSE_LEADER = LeaderSettings(sensor_stale_after_s=0.3, max_cycle_gap_s=0.5, controller_watchdog_hz=2.0)
+LOOSE_LEADER = LeaderSettings(
+    sensor_stale_after_s=0.3, max_cycle_gap_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM
+)
 
 
 @pytest.fixture(scope="module")
@@ -112,6 +116,8 @@ def test_known_push_on_the_handle_becomes_that_follower_wrench(pair, push) -> No
     teleop, robot = pair
     assert dashboard(LEADER, "fake push " + " ".join(map(str, push))).startswith("fake: pushing")
     time.sleep(0.1)
+    teleop.get_action()  # the action is the mean over the period since the last read: start one under the push
+    time.sleep(PERIOD_S)
     action = np.array([teleop.get_action()[name] for name in WRENCH_NAMES])
 
     # The operator pushes the handle; the follower is asked to apply that wrench to its environment (base frame):
@@ -294,14 +300,23 @@ def test_hands_off_with_the_enabling_input_held_the_follower_stays_put(fakes, ma
 
 
 def test_releasing_the_enabling_input_mid_push_holds_the_follower(pair) -> None:
-    """The follower moves under a 5 N push; the enabling input is released: the next action is zero wrench with
-    the gripper command unchanged, and the follower damps to rest and stays there, the push still on the handle."""
+    """The follower moves under a 5 N push; the enabling input is released while the recorder is not calling (the
+    500 Hz path needs no get_action): the follower's command turns to damping alone, opposing its motion, within
+    a recorder period; the next period's action is zero wrench with the gripper command unchanged, and the
+    follower damps to rest and stays there, the push still on the handle."""
     teleop, robot = pair
     dashboard(LEADER, "fake push 5 0 0 0 0 0")
     before = teleoperate(teleop, robot, 0.6)[-1]
     assert before["wrench.fx"] > 4.0
+    assert robot.arm.read_state().commanded_wrench[0] > 0.0
     assert dashboard(LEADER, "fake enable 0").startswith("fake: enabling input released")
-    time.sleep(0.005)  # one 500 Hz RTDE package
+    released_s = time.monotonic()
+    while robot.arm.read_state().commanded_wrench[0] > 0.0:
+        assert time.monotonic() - released_s < 1.0, "the follower still pushes 1 s after the release"
+    hold_s = time.monotonic() - released_s
+    assert hold_s < PERIOD_S, f"the follower held {hold_s * 1e3:.1f} ms after the release"
+    teleop.get_action()  # the period that saw the release
+    time.sleep(PERIOD_S)
     released = teleop.get_action()
     assert all(released[name] == 0.0 for name in WRENCH_NAMES), released
     assert released[GRIPPER_NAME] == before[GRIPPER_NAME]
@@ -326,12 +341,13 @@ def test_a_follower_pose_jump_is_re_aligned_slowly_with_zero_wrench_meanwhile(pa
     pushed_x = teleop.arm.read_follower_state().tcp_pose[0]
     dashboard(FOLLOWER, "fake reset 0")
     dashboard(LEADER, "fake push 0 0 -5 0 0 0")
-    speeds, wrenches = [], []
+    path, wrenches = [], []  # (wall time s, leader TCP position m) of each re-aligning period
     deadline = time.monotonic() + 6.0
     while time.monotonic() < deadline:
         action = teleop.get_action()
         robot.send_action(action)
-        speeds.append(float(np.linalg.norm(teleop.arm.read_state().tcp_twist[:3])))
+        if all(action[name] == 0.0 for name in WRENCH_NAMES):  # a whole period of re-aligning
+            path.append((time.monotonic(), teleop.arm.read_state().tcp_pose[:3]))
         wrenches.append(action["wrench.fz"])
         time.sleep(PERIOD_S)
         if len(wrenches) > 10 and wrenches[-1] < -4.0:
@@ -339,8 +355,12 @@ def test_a_follower_pose_jump_is_re_aligned_slowly_with_zero_wrench_meanwhile(pa
     follower_x = teleop.arm.read_follower_state().tcp_pose[0]
     assert pushed_x - follower_x > 0.03, f"no jump: pushed to x={pushed_x:.3f}, reset to x={follower_x:.3f}"
     realign_speed = LOOSE_LEADER.approach_speed_m_s
-    # Unlimited, servoL would chase the 5 cm jump at metres per second. The peak allows for the fake's servo
-    # tracking bursts of targets on this loaded 2-core machine; the bulk of the motion is at the approach speed.
+    # Speeds in wall-clock time over 0.1 s windows: the servo target moves in wall-clock time, and the fake's
+    # physics, on this loaded 2-core machine, runs slower than that (its own twist reads then exceed the target's).
+    times, positions = np.array([t for t, _ in path]), np.array([p for _, p in path])
+    window = 5
+    speeds = np.linalg.norm(positions[window:] - positions[:-window], axis=1) / (times[window:] - times[:-window])
+    # Unlimited, servoL would chase the 5 cm jump at metres per second.
     assert max(speeds) < LOOSE_LEADER.mirror_max_speed_m_s, f"the leader moved at {max(speeds):.3f} m/s re-aligning"
     assert np.percentile(speeds, 90) < 1.2 * realign_speed, f"90th percentile speed {np.percentile(speeds, 90):.3f}"
     zero_steps = sum(1 for fz in wrenches if fz == 0.0)

@@ -34,7 +34,12 @@ class TwinCamera:
 
 
 class DeviceCamera:
-    """A LeRobot camera (RealSense, OpenCV, the fake UR's) read like the twin's: the newest frame, RGB uint8."""
+    """A LeRobot camera (RealSense, OpenCV, the fake UR's) read like the twin's: the newest frame, RGB uint8.
+
+    A read never waits for the next frame (only for the first after connect): the recorder's loop is paced by its
+    own clock, not gated by a camera, and a frame is up to one camera period old, as on the twin's background
+    renderer. A camera slower than the dataset repeats frames; the shipped real-pair config runs them at 60 fps.
+    """
 
     def __init__(self, camera, timeout_ms: float = 200.0, max_age_ms: int = 1000) -> None:
         self._camera, self.timeout_ms, self.max_age_ms = camera, timeout_ms, max_age_ms
@@ -43,12 +48,12 @@ class DeviceCamera:
         self._camera.connect()
 
     def read(self) -> np.ndarray:
-        """The next frame; if none comes within `timeout_ms`, the newest one up to `max_age_ms` old (a slow frame
-        repeats one image rather than end a recording); older than that, the camera's error."""
+        """The newest frame, at most `max_age_ms` old (older: the camera's error); before the first frame has
+        arrived, the first one, waited for up to `timeout_ms`."""
         try:
-            return self._camera.async_read(timeout_ms=self.timeout_ms)
-        except TimeoutError:
             return self._camera.read_latest(max_age_ms=self.max_age_ms)
+        except RuntimeError:  # no frame yet
+            return self._camera.async_read(timeout_ms=self.timeout_ms)
 
     def disconnect(self) -> None:
         if self._camera.is_connected:

@@ -48,6 +48,11 @@ class WrenchCommandLoop:
         self._target_time_s = now_s
         return self._target.copy()
 
+    @property
+    def target(self) -> np.ndarray:
+        """The held target wrench (6,) (N, Nm), within the magnitude limits."""
+        return self._target.copy()
+
     def clear(self) -> None:
         """Drop the held target: the next ticks command zero wrench plus damping."""
         self._target = np.zeros(6)

@@ -29,6 +29,19 @@ class DriverProcessSettings:
 
 
 @dataclass
+class LeaderStreamSettings:
+    """Where the follower's driver listens for the leader's wrench stream: an address of this PC (loopback unless
+    the two drivers run on different machines) and a UDP port."""
+
+    host: str = "127.0.0.1"
+    port: int = 30060
+
+    def __post_init__(self) -> None:
+        if not 0 < self.port < 65536:
+            raise ValueError(f"leader stream port must lie in 1..65535, got {self.port}")
+
+
+@dataclass
 class UrRtdeSettings:
     """How the driver talks to the controller; units in the names."""
 
@@ -65,6 +78,10 @@ class UrRtdeSettings:
     stop_timeout_s: float = 2.0
     # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
     process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
+    # Teleoperation with the bilateral leader: hold the wrench the leader's driver streams at 500 Hz
+    # (drivers/leader_stream.py), so the force path never waits on the recorder; `send_action` then sets the gripper
+    # only. None (a policy, or the pose action space): the target is the wrench `send_action` is given.
+    leader_stream: LeaderStreamSettings | None = None
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.frequency_hz <= 500.0:
@@ -136,6 +153,10 @@ class LeaderSettings:
     controller_watchdog_hz: float = 10.0
     # The driver runs in its own process (see drivers/driver_process.py), so a ur_rtde crash is a lost link.
     process: DriverProcessSettings = field(default_factory=DriverProcessSettings)
+    # Where each 500 Hz cycle's operator wrench goes: the follower driver listening there holds it as its target
+    # (`--robot.ur_rtde.leader_stream`, the same address). None: the wrench reaches the follower only through the
+    # recorder's `get_action -> send_action`, at the dataset rate.
+    leader_stream: LeaderStreamSettings | None = field(default_factory=LeaderStreamSettings)
 
     def __post_init__(self) -> None:
         if not 0.03 <= self.servo_lookahead_s <= 0.2:

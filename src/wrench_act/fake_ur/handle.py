@@ -30,6 +30,25 @@ class HandleModel:
             raise ValueError("the handle's mass and the sensor's noise must be non-negative")
 
 
+@dataclass
+class HandGrip:
+    """A hand holding the handle (`fake grip`): a spring-damper between the hand and the handle's grip point, the
+    leader's TCP. A relaxed human grip is about 300-1,000 N/m with some 5-20 N s/m of damping."""
+
+    stiffness_n_m: float = 1000.0
+    damping_ns_m: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.stiffness_n_m <= 0.0 or self.damping_ns_m < 0.0:
+            raise ValueError("a grip needs a positive stiffness and a non-negative damping")
+
+    def force(
+        self, hand_position_m: np.ndarray, tcp_position_m: np.ndarray, tcp_velocity_m_s: np.ndarray
+    ) -> np.ndarray:
+        """(3,) the force the hand, held still at `hand_position_m`, applies to the handle (N, base frame)."""
+        return self.stiffness_n_m * (hand_position_m - tcp_position_m) - self.damping_ns_m * tcp_velocity_m_s
+
+
 def sensor_reading(
     model: HandleModel,
     hand_in_sensor: np.ndarray,

@@ -8,7 +8,7 @@ import numpy as np
 from wrench_act.fake_ur.camera_server import CAMERA_PORT, FakeCameraServer
 from wrench_act.fake_ur.controller import FakeURController, FakeURSettings
 from wrench_act.fake_ur.dashboard import DashboardServer
-from wrench_act.fake_ur.handle import HandleModel, sensor_reading
+from wrench_act.fake_ur.handle import HandGrip, HandleModel, sensor_reading
 from wrench_act.fake_ur.netft_server import FakeNetFT
 from wrench_act.fake_ur.person import PersonSettings, ScriptedPerson, hand_wrench_to_sensor
 from wrench_act.fake_ur.robotiq_server import FakeRobotiq
@@ -37,6 +37,8 @@ class FakeURConfig:
     person: str = "scripted"
     # Leader only: the handle on its Axia80 and the sensor's own errors.
     handle: HandleModel = field(default_factory=HandleModel)
+    # Leader only: how a hand holds the handle (`fake grip`).
+    grip: HandGrip = field(default_factory=HandGrip)
     # Leader only: the bit of actual_digital_input_bits the enabling device drives (17 = tool digital input 1),
     # held from the start (`fake enable 0` releases it).
     enable_input_bit: int = 17
@@ -70,6 +72,7 @@ class FakeUR:
         self._pushed = np.zeros(6)  # `fake push`: a known hand wrench on a leader's handle (base frame, N, Nm)
         self._tremor_n = 0.0  # `fake tremor`: a resting hand's shake on the handle, per force axis (N)
         self._tremor_rng = np.random.default_rng(config.twin.seed)
+        self._hand_position: np.ndarray | None = None  # `fake grip`: where a still hand holds the handle (m, base)
         if config.role == "follower":
             self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
             servers.append(self.cameras)
@@ -88,6 +91,7 @@ class FakeUR:
             servers.append(self.netft)
             self.dashboard.fake_commands.update(
                 push=self._push,
+                grip=self._grip,
                 tremor=self._tremor,
                 enable=self._enable,
                 netft_pause=self._netft_pause,
@@ -107,6 +111,32 @@ class FakeUR:
             return "could not understand: 'fake push' needs fx fy fz tx ty tz"
         self._pushed = np.array([float(v) for v in args])
         return f"fake: pushing {self._pushed.tolist()}"
+
+    def _grip(self, args: list[str]) -> str:
+        """`fake grip dx dy dz`: a hand grips the handle and holds still at the handle's position now plus this
+        offset (m, base frame), pulling it there through the grip's spring-damper (a step of dx alone pushes
+        stiffness * dx at first); `fake grip off` lets go."""
+        if args == ["off"]:
+            self._hand_position = None
+            return "fake: hand off the handle"
+        if len(args) != 3:
+            return "could not understand: 'fake grip' needs dx dy dz (m) or off"
+        with self.controller.lock:
+            self.controller.twin.forward()
+            tcp = self.controller.twin.tcp_pose_matrix()[0].copy()
+        self._hand_position = tcp + np.array([float(v) for v in args])
+        return f"fake: hand holding the handle at {self._hand_position.round(4).tolist()}"
+
+    def _grip_force(self) -> np.ndarray:
+        """(3,) the gripping hand's force on the handle (N, base frame), zero when no hand grips it."""
+        hand = self._hand_position
+        if hand is None:
+            return np.zeros(3)
+        with self.controller.lock:
+            twin = self.controller.twin
+            twin.forward()
+            tcp, velocity = twin.tcp_pose_matrix()[0].copy(), twin.tcp_twist()[:3].copy()
+        return self.config.grip.force(hand, tcp, velocity)
 
     def _tremor(self, args: list[str]) -> str:
         """`fake tremor N`: a hand resting on the handle shakes it, each force axis uniform in [-N, N] newtons per
@@ -150,6 +180,7 @@ class FakeUR:
 
     def _pushed_sensor_wrench(self) -> np.ndarray:
         hand = self._pushed.copy()
+        hand[:3] += self._grip_force()
         if self._tremor_n > 0.0:
             hand[:3] += self._tremor_rng.uniform(-self._tremor_n, self._tremor_n, 3)
         return hand_wrench_to_sensor(self.controller, hand)

@@ -11,7 +11,7 @@ import signal
 import threading
 from dataclasses import dataclass
 
-from wrench_act.fake_ur.handle import HandleModel
+from wrench_act.fake_ur.handle import HandGrip, HandleModel
 from wrench_act.fake_ur.server import FakeUR, FakeURConfig
 from wrench_act.scripts.cli_args import flag, loopback_host, non_negative, one_of, parse_config, positive
 from wrench_act.sim.config_twin import TwinConfig
@@ -33,6 +33,9 @@ class FakeURCommand:
     person: str = flag("scripted", check=one_of(("scripted", "idle")))
     # Leader only: the handle's mass on its Axia80 (kg); its weight loads the sensor as on the real pair.
     handle_mass_kg: float = flag(0.4, check=non_negative)
+    # Leader only: a hand gripping the handle (`fake grip`): its stiffness (N/m) and damping (N s/m).
+    grip_stiffness_n_m: float = flag(1000.0, check=positive)
+    grip_damping_ns_m: float = flag(10.0, check=non_negative)
     # Seed of the first episode's scene.
     seed: int = flag(0, check=non_negative)
     # Camera images (pixels).
@@ -77,6 +80,7 @@ def main(argv: list[str] | None = None) -> None:
             follower_host=a.follower_host,
             person=a.person,
             handle=HandleModel(mass_kg=a.handle_mass_kg),
+            grip=HandGrip(stiffness_n_m=a.grip_stiffness_n_m, damping_ns_m=a.grip_damping_ns_m),
         )
     except ValueError as exc:
         raise SystemExit(f"wrench-act-fake-ur: {exc}") from None

@@ -2,7 +2,9 @@
 
 Each 2 ms cycle the driver reads the TCP pose, twist and F/T from `RTDEReceiveInterface`, runs the same
 `WrenchCommandLoop.tick` / `PoseCommandLoop.tick` the twin runs (the one safety layer), and sends the result with
-`RTDEControlInterface.forceMode`. The policy or teleoperator only sets the held target (`command_wrench`).
+`RTDEControlInterface.forceMode`. The policy or teleoperator only sets the held target (`command_wrench`). With
+`leader_stream` set (bilateral teleoperation) the target is instead the newest wrench the leader's driver streamed
+(`drivers/leader_stream.py`), taken every cycle, and `command_wrench` sets the gripper only.
 
 Connect: check robot mode, safety mode and the control script; set the payload; set force-mode damping and gain
 scaling; zero the F/T sensor only if the tool is at rest and unloaded; arm the controller-side watchdog; start the
@@ -28,6 +30,7 @@ import numpy as np
 from wrench_act.arm.interface import ArmState, ForceModeSettings
 from wrench_act.control.command_loop import CommandLoop
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
+from wrench_act.drivers.leader_stream import LeaderStreamReceiver
 from wrench_act.drivers.ur.constants import (
     ALL_COMPLIANT,
     BASE_FRAME,
@@ -51,7 +54,7 @@ from wrench_act.errors import (
     SafetyFaultError,
     WrenchActError,
 )
-from wrench_act.safety import ContactForceLimitError
+from wrench_act.safety import ContactForceLimitError, check_wrench
 from wrench_act.spatial import rotvec_to_matrix, transport_wrench, unwrap_rotvec
 
 logger = logging.getLogger(__name__)
@@ -96,6 +99,10 @@ class UrRtdeFollowerArm:
         self.force_mode_settings = force_mode
         self.settings = settings
         self.action_space = action_space
+        if settings.leader_stream is not None and action_space != "wrench":
+            raise ValueError(
+                "the leader stream carries wrenches: it needs the wrench action space, not " + action_space
+            )
         self.gripper = gripper  # an object with command(pos 0..1), latest_position() and close(), or None
         self._limits = [float(v) for v in force_mode.speed_limits]
         # forceMode's arguments that never change, as the lists ur_rtde takes (built once, not every 2 ms).
@@ -110,6 +117,8 @@ class UrRtdeFollowerArm:
         self._rotvec_ref: np.ndarray | None = None
         self._tcp_offset = np.zeros(6)  # the controller's TCP in the flange frame (m, rad), read on connect
         self._gripper_command = 0.0
+        self._stream: LeaderStreamReceiver | None = None
+        self._stream_received_s = -np.inf  # monotonic time the last streamed wrench arrived (s)
         self._last_cycle_end_s = 0.0  # monotonic time the driver loop last completed a cycle (s)
         self._link_lost = False  # a lost link: nothing more may be sent on, or closed in, the control interface
         self._reconnected = False  # ur_rtde reconnected inside a blocked call
@@ -138,6 +147,8 @@ class UrRtdeFollowerArm:
             # Constructing the control interface stops any running program and starts ur_rtde's control script.
             self._control = rtde_control.RTDEControlInterface(self.robot_ip, s.frequency_hz, flags)
             self._configure()
+            if s.leader_stream is not None:
+                self._stream = LeaderStreamReceiver(s.leader_stream)
             if self.gripper is not None:
                 self.gripper.connect()
                 self.gripper.activate()
@@ -147,6 +158,9 @@ class UrRtdeFollowerArm:
         except RuntimeError as exc:  # ur_rtde's own: the link
             self._close_interfaces()
             raise ArmConnectionLostError(f"UR5e at {self.robot_ip}: {exc}") from exc
+        except OSError as exc:  # the leader stream's port
+            self._close_interfaces()
+            raise SafetyFaultError(f"UR5e {self.robot_ip}: {exc}") from exc
         self._fault = None
         self.loop.clear()
         self._state = self._read(time.monotonic())
@@ -288,6 +302,9 @@ class UrRtdeFollowerArm:
         except ContactForceLimitError as exc:
             return ControllerFault(Fault.CONTACT_FORCE, str(exc))
         with self._lock:
+            if self._stream is not None and (streamed := self._stream.newest()) is not None:
+                self.loop.set_target(streamed.wrench, start_s)
+                self._stream_received_s = start_s
             pos, rot = state.tcp_pose[:3], rotvec_to_matrix(state.tcp_pose[3:])
             wrench = self.loop.tick(start_s, pos, rot, state.tcp_twist)
             state.commanded_wrench = wrench.copy()
@@ -400,11 +417,28 @@ class UrRtdeFollowerArm:
             self.loop.clear()
             raise InvalidWrenchError(f"non-finite gripper command {gripper_pos}; holding zero wrench")
         with self._lock:
-            accepted = self.loop.set_target(target, time.monotonic())
+            if self._stream is None:
+                accepted = self.loop.set_target(target, time.monotonic())
+            else:
+                accepted = self._streamed_target(target)
         self._gripper_command = float(np.clip(gripper_pos, 0.0, 1.0))
         if self.gripper is not None:
             self.gripper.command(self._gripper_command)
         return accepted
+
+    def _streamed_target(self, wrench: np.ndarray) -> np.ndarray:
+        """With the leader stream, the recorder's wrench (the period's mean) is only checked: the target it would
+        set is already held, 500 times a second. The held target is returned; a silent stream is an error."""
+        check_wrench(wrench)
+        silent_s = time.monotonic() - self._stream_received_s
+        if silent_s > self.loop.limits.watchdog_timeout_s:
+            where = f"{self._stream.settings.host}:{self._stream.settings.port}"
+            raise SafetyFaultError(
+                f"UR5e {self.robot_ip}: no wrench on the leader stream ({where}) for {silent_s * 1e3:.0f} ms; the "
+                "follower holds zero wrench. Is ur5e_bilateral_leader mirroring this follower with the same "
+                "leader_stream address?"
+            )
+        return self.loop.target
 
     def clear_target(self) -> None:
         with self._lock:
@@ -434,6 +468,9 @@ class UrRtdeFollowerArm:
                 write_cycle_starts(self.cycle_starts_s, 1.0 / self.settings.frequency_hz, self.settings.timing_log_path)
 
     def _close_interfaces(self) -> None:
+        if self._stream is not None:
+            self._stream.close()
+            self._stream = None
         interfaces = (self._receive,) if self._link_lost else (self._control, self._receive)
         if self._link_lost:
             logger.warning("UR5e %s: the control interface is left open after the lost link (see _fail)", self.robot_ip)

@@ -14,13 +14,18 @@ ur_rtde's constructors and `disconnect()` hold the GIL (disconnect sleeps 500 ms
 thread, the follower's 500 Hz driver included: connect the leader before the follower, and disconnect the follower
 first, as lerobot-record and lerobot-teleoperate do.
 
-The action (`read_state().tcp_wrench`) is the operator's wrench on the handle, mapped into the follower's base
-frame at the TCP: sensor frame -> leader TCP frame (handle geometry from the config) -> leader base frame (the
-leader's TCP rotation) -> follower base frame (`leader_to_follower_rotvec`), torque moved from the sensor origin to
-the TCP, then a deadband and a scale; the handle's own weight is subtracted first, at the sensor's current
-orientation. While the enabling input (`enable_input_bit`) is released the action is zero wrench and the gripper
-command is held. The Net F/T reports the load the hand applies to the handle, which is the
-wrench the operator wants the follower tool to apply to its environment. The gripper command is a leader input
+Each 500 Hz cycle of that thread also computes the operator's wrench on the handle and streams it to the
+follower's driver (`leader_stream`, `drivers/leader_stream.py`), which holds it as its force-mode target: the
+force path never waits on the recorder. The action (`read_state().tcp_wrench`) is the mean of the wrenches
+streamed since the previous read, which is what the follower was commanded over the recorder's period.
+
+The operator's wrench is the handle's reading mapped into the follower's base frame at the TCP: sensor frame ->
+leader TCP frame (handle geometry from the config) -> leader base frame (the leader's TCP rotation) -> follower
+base frame (`leader_to_follower_rotvec`), torque moved from the sensor origin to the TCP, then a deadband and a
+scale; the handle's own weight is subtracted first, at the sensor's current orientation. While the enabling input
+(`enable_input_bit`) is released the wrench is zero and the gripper command is held. The Net F/T reports the load
+the hand applies to the handle, which is the wrench the operator wants the follower tool to apply to its
+environment. The gripper command is a leader input
 bit (`gripper_input_bit`, default the tool digital input 0): held = close.
 """
 
@@ -44,6 +49,7 @@ from wrench_act.control.leader_mirror import (
     follower_pose_in_leader_base,
 )
 from wrench_act.drivers.config_ur_rtde import LeaderSettings
+from wrench_act.drivers.leader_stream import LeaderStreamSender
 from wrench_act.drivers.netft import NetFTConfig, NetFTReader
 from wrench_act.drivers.ur.constants import (
     ROBOT_MODE_RUNNING,
@@ -123,6 +129,10 @@ class UrRtdeLeaderArm:
         self._r_follower_leader = rotvec_to_matrix(np.asarray(settings.leader_to_follower_rotvec))
         self._held_gripper = 0.0
         self._mirror: MirrorTarget | None = None
+        self._stream: LeaderStreamSender | None = None
+        # The operator's wrench of each cycle since the last read_state, summed (follower base frame; N, Nm).
+        self._action_lock = threading.Lock()
+        self._action_sum, self._action_cycles, self._last_action = np.zeros(6), 0, np.zeros(6)
         if settings.enable_input_bit is None:
             logger.warning("leader UR5e %s: no enabling device configured (enable_input_bit=None)", leader_ip)
 
@@ -146,6 +156,8 @@ class UrRtdeLeaderArm:
             self._control = rtde_control.RTDEControlInterface(self.leader_ip, s.frequency_hz)
             ensure_tcp_offset(self._control, s.tcp_offset, f"leader UR5e {self.leader_ip}")
             self.sensor.start()
+            if s.leader_stream is not None:
+                self._stream = LeaderStreamSender(s.leader_stream)
         except WrenchActError:  # before RuntimeError: a SafetyFaultError is one too
             self._close()
             raise
@@ -250,6 +262,8 @@ class UrRtdeLeaderArm:
             s.mirror_max_realign_rad,
         )
         self._mirror = MirrorTarget(np.asarray(self._receive.getActualTCPPose(), dtype=float), limits)
+        with self._action_lock:
+            self._action_sum, self._action_cycles, self._last_action = np.zeros(6), 0, np.zeros(6)
         self._last_cycle_end_s = time.monotonic()
         self._running.set()
         self._thread = threading.Thread(target=self._run, name=f"ur_rtde-leader-{self.leader_ip}", daemon=True)
@@ -301,10 +315,19 @@ class UrRtdeLeaderArm:
                     speed, acceleration = SERVO_SPEED_UNUSED, SERVO_ACCELERATION_UNUSED
                     if not c.servoL(list(target), speed, acceleration, period_s, s.servo_lookahead_s, s.servo_gain):
                         problem = ControllerFault(Fault.COMMAND_REFUSED, "the leader controller refused servoL")
+            fault: WrenchActError | None = None
             if problem is not None:
-                self._fault = problem.error(f"leader UR5e {self.leader_ip}", "mirroring stopped")
-                logger.error("%s", self._fault)
+                fault = problem.error(f"leader UR5e {self.leader_ip}", "mirroring stopped")
+            elif not silent:
+                try:
+                    self._publish_operator_wrench()
+                except WrenchActError as exc:  # the handle's sensor went stale or reported a fault
+                    fault = exc
+            if fault is not None:
+                self._fault = fault
+                logger.error("%s", fault)
                 self._running.clear()
+                self._publish(np.zeros(6), enabled=False)  # the follower holds zero wrench from its next cycle
                 self._stop_controller()
                 return
             self._last_cycle_end_s = time.monotonic()
@@ -339,28 +362,51 @@ class UrRtdeLeaderArm:
         """The driver thread mirrors the follower at 500 Hz by itself; this only surfaces its faults."""
         self._require()
 
-    def read_state(self) -> ArmState:
-        """Leader state; `tcp_wrench` is the operator's handle wrench as a follower action (see module doc)."""
-        self._require()
+    def _operator_wrench(self) -> tuple[np.ndarray, bool]:
+        """This cycle's operator wrench as a follower target (see module doc), and whether it passes: zero while
+        the enabling input is released or the leader re-aligns. Raises the sensor's error when it is stale."""
         s = self.settings
-        sample = self.sensor.latest()  # raises when the sensor stream is stale or reports a fault
+        sample = self.sensor.latest()  # the mean of the samples since the last cycle
         pose = np.asarray(self._receive.getActualTCPPose(), dtype=float)
         hand = sample.wrench_sensor - handle_weight_in_sensor(self._handle, self._r_base_sensor(pose), self._gravity)
-        pose[3:] = unwrap_rotvec(pose[3:], self._rotvec_ref)
-        self._rotvec_ref = pose[3:].copy()
         bits = int(self._receive.getActualDigitalInputBits())
         enabled = s.enable_input_bit is None or bool(bits >> s.enable_input_bit & 1)
         if enabled and self._mirror.aligned:
-            wrench = handle_wrench_to_follower(hand, pose, s)
             self._held_gripper = 1.0 if bits >> s.gripper_input_bit & 1 else 0.0
-        else:  # enabling device released, or re-aligning: the follower damps to rest; the gripper keeps its command
-            wrench = np.zeros(6)
+            return handle_wrench_to_follower(hand, pose, s), True
+        # Enabling device released, or re-aligning: the follower damps to rest; the gripper keeps its command.
+        return np.zeros(6), False
+
+    def _publish_operator_wrench(self) -> None:
+        wrench, passes = self._operator_wrench()
+        self._publish(wrench, passes)
+
+    def _publish(self, wrench: np.ndarray, enabled: bool) -> None:
+        """Stream `wrench` (6,) to the follower and add it to the period's mean."""
+        if self._stream is not None:
+            self._stream.send(wrench, enabled)
+        with self._action_lock:
+            self._action_sum += wrench
+            self._action_cycles += 1
+            self._last_action = wrench
+
+    def read_state(self) -> ArmState:
+        """Leader state; `tcp_wrench` is the mean operator wrench streamed since the last read (see module doc)."""
+        self._require()
+        with self._action_lock:
+            cycles = self._action_cycles
+            wrench = self._action_sum / cycles if cycles else self._last_action.copy()
+            self._action_sum, self._action_cycles = np.zeros(6), 0
+            gripper = self._held_gripper
+        pose = np.asarray(self._receive.getActualTCPPose(), dtype=float)
+        pose[3:] = unwrap_rotvec(pose[3:], self._rotvec_ref)
+        self._rotvec_ref = pose[3:].copy()
         return ArmState(
             time_s=float(self._receive.getTimestamp()),
             tcp_pose=pose,
             tcp_twist=np.asarray(self._receive.getActualTCPSpeed(), dtype=float),
             tcp_wrench=wrench,
-            gripper_pos=self._held_gripper,
+            gripper_pos=gripper,
         )
 
     def _stop_controller(self) -> None:
@@ -380,6 +426,7 @@ class UrRtdeLeaderArm:
         was_running = end_driver_loop(self._running, self._thread)
         self._thread = None
         if was_running:
+            self._publish(np.zeros(6), enabled=False)
             self._stop_controller()
 
     def disconnect(self) -> None:
@@ -388,6 +435,9 @@ class UrRtdeLeaderArm:
 
     def _close(self) -> None:
         self.sensor.stop()
+        if self._stream is not None:
+            self._stream.close()
+            self._stream = None
         disconnect_interfaces(self._control, self._receive, self._follower)
         self._control = self._receive = self._follower = None
         self._handle = None
