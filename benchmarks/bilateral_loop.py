@@ -2,12 +2,13 @@
 
 Against two `wrench-act-fake-ur` processes (the leader with `--person idle`, nobody else touching the handle), the
 real drivers teleoperate at the recorder's 50 Hz. At t = 0.5 s `fake grip 0.01 0 0` puts a hand on the handle and
-holds it still 1 cm further along +x, coupled through the fake's grip (1,000 N/m, 10 N s/m): a 10 N push at
-first, which must die out as the pair follows the hand. Two force paths:
+holds it still 1 cm further along +x, coupled through a grip spring-damper (1,000, 2,000 and 4,000 N/m, 10 N s/m):
+a push of stiffness x 1 cm at first, which must die out as the pair follows the hand. Two force paths:
 - `stream`: the leader's 500 Hz driver loop streams its wrench to the follower's (`leader_stream`);
 - `recorder`: the wrench reaches the follower only through `get_action -> send_action` at 50 Hz.
-Reported per path: the follower's x after the step (mm), its peak-to-peak over the last second, the peak-to-peak
-of the action fx (N) over the last second, and the largest follower speed (m/s).
+Reported per path and stiffness, over `--runs` runs: the follower's x after the step (mm), its peak-to-peak
+over the last second, the peak-to-peak of the action fx (N) over the last second, the largest follower speed
+(m/s), and how many runs still oscillate.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/bilateral_loop.py [--seconds 4] \
         [--out results/bilateral_loop/fake_pair.json]
@@ -33,6 +34,7 @@ STREAM_PORT = 30064
 PERIOD_S = 0.02
 GRIP_AT_S = 0.5
 GRIP_OFFSET_M = 0.01
+GRIP_DAMPING_NS_M = 10.0
 # Loosened dead-man limits: three 500 Hz processes share a 2-core VM (as in tests/test_ur_rtde_leader.py).
 LOOSE = {"max_cycle_gap_s": 0.5, "controller_watchdog_hz": 2.0}
 
@@ -43,8 +45,9 @@ def dashboard(host: str, command: str) -> str:
     return send(host, command)
 
 
-def grip_step(path: str, seconds: float, calibration_dir: Path) -> dict:
-    """Teleoperate at 50 Hz, grip the handle at `GRIP_AT_S`; the follower's response on force path `path`."""
+def grip_step(path: str, stiffness_n_m: float, seconds: float, calibration_dir: Path) -> dict:
+    """Teleoperate at 50 Hz, grip the handle at `GRIP_AT_S` (`stiffness_n_m`, `GRIP_DAMPING_NS_M`); the
+    follower's response on force path `path`."""
     from wrench_act.drivers.config_ur_rtde import LeaderSettings, LeaderStreamSettings, UrRtdeSettings
     from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
     from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
@@ -81,7 +84,7 @@ def grip_step(path: str, seconds: float, calibration_dir: Path) -> dict:
         for k in range(round(seconds / PERIOD_S)):
             now = time.monotonic() - start
             if not gripped and now >= GRIP_AT_S:
-                dashboard(LEADER, f"fake grip {GRIP_OFFSET_M} 0 0")
+                dashboard(LEADER, f"fake grip {GRIP_OFFSET_M} 0 0 {stiffness_n_m} {GRIP_DAMPING_NS_M}")
                 gripped = True
             action = teleop.get_action()
             robot.send_action(action)
@@ -99,6 +102,7 @@ def grip_step(path: str, seconds: float, calibration_dir: Path) -> dict:
     before, last = t < GRIP_AT_S, t >= t[-1] - 1.0
     return {
         "path": path,
+        "grip_stiffness_n_m": stiffness_n_m,
         "follower_moved_mm": float((x[last].mean() - x[before].mean()) * 1e3),
         "follower_x_peak_to_peak_last_s_mm": float(np.ptp(x[last]) * 1e3),
         "action_fx_peak_to_peak_last_s_n": float(np.ptp(fx[last])),
@@ -115,33 +119,41 @@ def grip_step(path: str, seconds: float, calibration_dir: Path) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=4.0)
-    parser.add_argument("--runs", type=int, default=2, help="runs of each path, alternating")
+    parser.add_argument("--runs", type=int, default=3, help="runs of each case, the paths alternating")
+    parser.add_argument("--stiffness", type=float, nargs="+", default=[1000.0, 2000.0, 4000.0], help="grip, N/m")
     parser.add_argument("--out", type=Path, default=Path("results/bilateral_loop/fake_pair.json"))
     a = parser.parse_args()
+    cases = [(path, k) for k in a.stiffness for _ in range(a.runs) for path in ("stream", "recorder")]
     with tempfile.TemporaryDirectory() as tmp, ExitStack() as stack:
         tmp = Path(tmp)
         stack.enter_context(fake(FOLLOWER, tmp / "follower.log", "--camera-height", "32", "--camera-width", "32"))
         stack.enter_context(
             fake(LEADER, tmp / "leader.log", "--role", "leader", "--follower_host", FOLLOWER, "--person", "idle")
         )
-        runs = [
-            grip_step(path, a.seconds, tmp / "calibration") for _ in range(a.runs) for path in ("stream", "recorder")
-        ]
+        runs = [grip_step(path, k, a.seconds, tmp / "calibration") for path, k in cases]
     for run in runs:
         print({k: v for k, v in run.items() if k != "samples"})
-    summary = {
-        path: {
-            key: float(np.median([r[key] for r in runs if r["path"] == path]))
-            for key in runs[0]
-            if key not in ("path", "samples")
+    keys = (
+        "follower_moved_mm",
+        "follower_x_peak_to_peak_last_s_mm",
+        "action_fx_peak_to_peak_last_s_n",
+        "action_fx_max_n",
+        "follower_speed_max_m_s",
+    )
+    summary = {}
+    for path, k in dict.fromkeys(cases):
+        mine = [r for r in runs if r["path"] == path and r["grip_stiffness_n_m"] == k]
+        summary[f"{path}@{k:.0f}N_m"] = {
+            **{key: float(np.median([r[key] for r in mine])) for key in keys},
+            # A run oscillates when the follower still moves over 1 mm peak to peak a second before its end.
+            "runs_oscillating": sum(r["follower_x_peak_to_peak_last_s_mm"] > 1.0 for r in mine),
+            "runs": len(mine),
         }
-        for path in ("stream", "recorder")
-    }
     write_result(
         a.out,
         {
-            "grip": {"offset_m": GRIP_OFFSET_M, "stiffness_n_m": 1000.0, "damping_ns_m": 10.0},
-            "median_over_runs": summary,
+            "grip": {"offset_m": GRIP_OFFSET_M, "damping_ns_m": GRIP_DAMPING_NS_M},
+            "summary_medians": summary,
             "runs": runs,
         },
     )

@@ -21,6 +21,7 @@ from wrench_act.drivers.config_ur_rtde import LeaderSettings, LeaderStreamSettin
 from wrench_act.drivers.netft import FTSensorFault, FTSensorStale, FTTareRefused
 from wrench_act.errors import SafetyFaultError
 from wrench_act.features import GRIPPER_NAME, WRENCH_NAMES
+from wrench_act.safety import SafetyLimits
 from wrench_act.spatial import rotation_error, rotvec_to_matrix
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
@@ -327,6 +328,70 @@ def test_releasing_the_enabling_input_mid_push_holds_the_follower(pair) -> None:
     held = teleop.arm.read_follower_state()
     assert np.linalg.norm(resting.tcp_twist[:3]) < 0.005, f"the follower still moves at {resting.tcp_twist[:3]}"
     assert np.linalg.norm(held.tcp_pose[:3] - resting.tcp_pose[:3]) < 0.001
+
+
+def test_a_follower_waiting_for_a_leader_stream_that_never_comes_refuses_actions_naming_the_address(
+    fakes, make_follower
+) -> None:
+    """The follower listens for the leader's stream, but no leader streams to that address (a teleoperator
+    without it, or another port): send_action is an error naming the address, and the follower holds zero wrench."""
+    reset_fakes()
+    robot = make_follower(backend="ur_rtde", robot_ip=FOLLOWER, ur_rtde=LOOSE_FOLLOWER, bring_up_without_cameras=True)
+    time.sleep(2 * SafetyLimits().watchdog_timeout_s)
+    action = dict.fromkeys(WRENCH_NAMES, 0.0) | {"wrench.fz": -5.0, GRIPPER_NAME: 0.0}
+    with pytest.raises(SafetyFaultError, match=f"no wrench on the leader stream \\({STREAM.host}:{STREAM.port}\\)"):
+        robot.send_action(action)
+    state = robot.arm.read_state()
+    assert state.watchdog_tripped and np.linalg.norm(state.commanded_wrench) < 0.5, state.commanded_wrench
+
+
+def _grip_step(teleop, robot, stiffness_n_m: float, seconds: float = 3.0) -> tuple[float, float]:
+    """Teleoperate at 50 Hz; after 0.5 s a hand grips the handle and holds still 1 cm further along +x through the
+    fake's grip (`stiffness_n_m`, 10 N s/m). The follower's move (mm) and its peak-to-peak x over the last second
+    (mm)."""
+    xs, grip_index = [], None
+    start = time.monotonic()
+    for k in range(round(seconds / PERIOD_S)):
+        if grip_index is None and time.monotonic() - start >= 0.5:
+            assert dashboard(LEADER, f"fake grip 0.01 0 0 {stiffness_n_m} 10").startswith("fake: hand holding")
+            grip_index = k
+        robot.send_action(teleop.get_action())
+        xs.append(robot.arm.read_state().tcp_pose[0])
+        time.sleep(max(0.0, start + (k + 1) * PERIOD_S - time.monotonic()))
+    dashboard(LEADER, "fake grip off")
+    x, last = np.array(xs) * 1e3, round(1.0 / PERIOD_S)
+    return float(x[-last:].mean() - x[:grip_index].mean()), float(np.ptp(x[-last:]))
+
+
+@pytest.mark.parametrize(
+    ("force_path", "stiffness_n_m"),
+    [
+        pytest.param("leader_stream", 1000.0, id="500Hz_stream_1000N_m"),
+        pytest.param("recorder", 2000.0, id="50Hz_recorder_2000N_m"),
+    ],
+)
+def test_a_gripping_hand_settles_through_the_500_hz_stream_and_limit_cycles_through_the_recorder(
+    calibration_dir, make_follower, force_path, stiffness_n_m
+) -> None:
+    """A hand grips the handle (Kd 20 N s/m: at 1,000 N/m the loop crosses over near 50 rad/s, so each 10 ms of
+    delay costs about 29 degrees of phase). Through the 500 Hz stream the follower follows the hand 1 cm and
+    settles; through the recorder's 50 Hz get_action -> send_action the delay leaves no margin at 2,000 N/m, and
+    the pair oscillates (benchmarks/bilateral_loop.py measures both paths at 1,000-4,000 N/m)."""
+    reset_fakes()
+    teleop = UR5eBilateralLeader(leader_config(calibration_dir))
+    teleop.connect()
+    follower = LOOSE_FOLLOWER if force_path == "leader_stream" else replace(LOOSE_FOLLOWER, leader_stream=None)
+    robot = make_follower(backend="ur_rtde", robot_ip=FOLLOWER, ur_rtde=follower, bring_up_without_cameras=True)
+    try:
+        moved_mm, peak_to_peak_mm = _grip_step(teleop, robot, stiffness_n_m)
+    finally:
+        robot.disconnect()
+        teleop.disconnect()
+    if force_path == "leader_stream":
+        assert moved_mm == pytest.approx(10.0, abs=1.5), f"the follower moved {moved_mm:.1f} mm after the hand"
+        assert peak_to_peak_mm < 1.0, f"the follower still oscillates by {peak_to_peak_mm:.1f} mm"
+    else:
+        assert peak_to_peak_mm > 5.0, f"the 50 Hz path settled ({peak_to_peak_mm:.1f} mm peak to peak)"
 
 
 def test_a_follower_pose_jump_is_re_aligned_slowly_with_zero_wrench_meanwhile(pair) -> None:

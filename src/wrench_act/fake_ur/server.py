@@ -73,6 +73,7 @@ class FakeUR:
         self._tremor_n = 0.0  # `fake tremor`: a resting hand's shake on the handle, per force axis (N)
         self._tremor_rng = np.random.default_rng(config.twin.seed)
         self._hand_position: np.ndarray | None = None  # `fake grip`: where a still hand holds the handle (m, base)
+        self._grip_model = config.grip
         if config.role == "follower":
             self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
             servers.append(self.cameras)
@@ -113,19 +114,25 @@ class FakeUR:
         return f"fake: pushing {self._pushed.tolist()}"
 
     def _grip(self, args: list[str]) -> str:
-        """`fake grip dx dy dz`: a hand grips the handle and holds still at the handle's position now plus this
-        offset (m, base frame), pulling it there through the grip's spring-damper (a step of dx alone pushes
-        stiffness * dx at first); `fake grip off` lets go."""
+        """`fake grip dx dy dz [stiffness damping]`: a hand grips the handle and holds still at the handle's
+        position now plus this offset (m, base frame), pulling it there through the grip's spring-damper (N/m,
+        N s/m; default `--grip_*`): a step of dx alone pushes stiffness * dx at first. `fake grip off` lets go."""
         if args == ["off"]:
             self._hand_position = None
             return "fake: hand off the handle"
-        if len(args) != 3:
-            return "could not understand: 'fake grip' needs dx dy dz (m) or off"
+        if len(args) not in (3, 5):
+            return "could not understand: 'fake grip' needs dx dy dz (m) [stiffness N/m, damping N s/m], or off"
+        default = self.config.grip
+        self._grip_model = HandGrip(*(float(v) for v in args[3:])) if len(args) == 5 else default
         with self.controller.lock:
             self.controller.twin.forward()
             tcp = self.controller.twin.tcp_pose_matrix()[0].copy()
-        self._hand_position = tcp + np.array([float(v) for v in args])
-        return f"fake: hand holding the handle at {self._hand_position.round(4).tolist()}"
+        self._hand_position = tcp + np.array([float(v) for v in args[:3]])
+        g = self._grip_model
+        return (
+            f"fake: hand holding the handle at {self._hand_position.round(4).tolist()} "
+            f"({g.stiffness_n_m:.0f} N/m, {g.damping_ns_m:.1f} N s/m)"
+        )
 
     def _grip_force(self) -> np.ndarray:
         """(3,) the gripping hand's force on the handle (N, base frame), zero when no hand grips it."""
@@ -136,7 +143,7 @@ class FakeUR:
             twin = self.controller.twin
             twin.forward()
             tcp, velocity = twin.tcp_pose_matrix()[0].copy(), twin.tcp_twist()[:3].copy()
-        return self.config.grip.force(hand, tcp, velocity)
+        return self._grip_model.force(hand, tcp, velocity)
 
     def _tremor(self, args: list[str]) -> str:
         """`fake tremor N`: a hand resting on the handle shakes it, each force axis uniform in [-N, N] newtons per

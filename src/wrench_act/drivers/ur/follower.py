@@ -118,7 +118,8 @@ class UrRtdeFollowerArm:
         self._tcp_offset = np.zeros(6)  # the controller's TCP in the flange frame (m, rad), read on connect
         self._gripper_command = 0.0
         self._stream: LeaderStreamReceiver | None = None
-        self._stream_received_s = -np.inf  # monotonic time the last streamed wrench arrived (s)
+        # Monotonic time the last streamed wrench arrived, or the stream opened (s): silence counts from there.
+        self._stream_received_s = 0.0
         self._last_cycle_end_s = 0.0  # monotonic time the driver loop last completed a cycle (s)
         self._link_lost = False  # a lost link: nothing more may be sent on, or closed in, the control interface
         self._reconnected = False  # ur_rtde reconnected inside a blocked call
@@ -149,6 +150,7 @@ class UrRtdeFollowerArm:
             self._configure()
             if s.leader_stream is not None:
                 self._stream = LeaderStreamReceiver(s.leader_stream)
+                self._stream_received_s = time.monotonic()
             if self.gripper is not None:
                 self.gripper.connect()
                 self.gripper.activate()
