@@ -110,8 +110,8 @@ def grip_step(path: str, stiffness_n_m: float, seconds: float, calibration_dir: 
         "follower_speed_max_m_s": float(max(speeds)),
         "samples": {
             "t_s": t.round(3).tolist(),
-            "x_mm": ((x - x[before].mean()) * 1e3).round(3).tolist(),
-            "fx_n": fx.round(3).tolist(),
+            "x_mm": ((x - x[before].mean()) * 1e3).round(2).tolist(),
+            "fx_n": fx.round(2).tolist(),
         },
     }
 
@@ -149,6 +149,12 @@ def main() -> None:
             "runs_oscillating": sum(r["follower_x_peak_to_peak_last_s_mm"] > 1.0 for r in mine),
             "runs": len(mine),
         }
+    seen: set[tuple[str, float]] = set()
+    for run in runs:  # the 50 Hz samples of each case's first run only, to plot; the others' metrics
+        case = (run["path"], run["grip_stiffness_n_m"])
+        if case in seen:
+            del run["samples"]
+        seen.add(case)
     write_result(
         a.out,
         {
