@@ -220,3 +220,17 @@ def test_close_ends_every_server_and_camera_thread(controller: FakeURController)
     assert idle_client.recv(1) == b""  # the server dropped it
     idle_client.close()
     server.close()  # idempotent
+
+
+def test_a_device_camera_read_returns_the_newest_frame_without_waiting_for_the_next(make_camera) -> None:
+    """The robot's cameras never gate LeRobot's loop: at 5 fps, ten reads in a row take far less than one frame
+    period (200 ms), where waiting for each next frame would take about 2 s."""
+    from wrench_act.backends import DeviceCamera
+
+    camera = DeviceCamera(make_camera("top", fps=5))
+    first = camera.read()
+    start = time.monotonic()
+    frames = [camera.read() for _ in range(10)]
+    took_s = time.monotonic() - start
+    assert took_s < 0.05, f"ten reads took {took_s * 1e3:.0f} ms at 5 fps"
+    assert all(frame.shape == (HEIGHT, WIDTH, 3) for frame in [first, *frames])

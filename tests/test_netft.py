@@ -17,11 +17,12 @@ from wrench_act.drivers.netft import (
     FTTareRefused,
     NetFTConfig,
     NetFTReader,
+    configure_stream,
     fetch_calibration,
     parse_calibration_xml,
 )
 from wrench_act.errors import SafetyFaultError
-from wrench_act.fake_ur.netft_server import FakeNetFT
+from wrench_act.fake_ur.netft_server import FakeNetFT, FakeNetFTWeb
 
 pytestmark = pytest.mark.timeout(10)
 
@@ -318,6 +319,33 @@ def test_calibration_is_fetched_over_http():
     finally:
         server.shutdown()
         server.server_close()
+
+
+def test_the_driver_sets_the_sensors_rate_and_filter_and_reads_its_scale_over_its_web_server(source) -> None:
+    """configure_stream sets the fake sensor's RDT rate and filter code through its web server (real HTTP on
+    loopback), and the calibration it serves scales the records: a reader built from it reads the true wrench."""
+    source.wrench = np.array([1.0, -2.0, 3.0, 0.1, -0.2, 0.3])
+    with FakeNetFT(
+        HOST, port=0, wrench_source=source, rate_hz=100.0, counts_per_force=CPF, counts_per_torque=CPT
+    ) as fake:
+        web = FakeNetFTWeb(fake, HOST, port=0).start()
+        try:
+            configure_stream(HOST, web.port, rdt_rate_hz=1000, filter_code=2)
+            assert fake.period_s == pytest.approx(1e-3) and web.filter_code == 2
+            per_force, per_torque = fetch_calibration(HOST, http_port=web.port)
+            with pytest.raises(FTSensorNotResponding, match="RDT rate"):
+                configure_stream(HOST, web.port, rdt_rate_hz=100_000, filter_code=None)
+        finally:
+            web.close()
+        config = NetFTConfig(
+            sensor_ip=HOST, port=fake.port, counts_per_force=per_force, counts_per_torque=per_torque, local_ip=HOST
+        )
+        with NetFTReader(config) as reader:
+            start, before = time.monotonic(), fake.records_sent
+            time.sleep(0.2)
+            rate_hz = (fake.records_sent - before) / (time.monotonic() - start)
+            np.testing.assert_allclose(reader.latest().wrench_sensor, source.wrench, atol=1e-5)
+    assert rate_hz > 500.0, f"the sensor streamed at {rate_hz:.0f} Hz after being set to 1 kHz"
 
 
 @pytest.mark.parametrize(

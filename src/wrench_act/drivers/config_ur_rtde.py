@@ -99,8 +99,16 @@ class LeaderSettings:
     # The handle's Net F/T (Axia80); None: the leader controller's address (as the fake serves it).
     sensor_ip: str | None = None
     sensor_port: int = 49152
-    counts_per_force: float = 1_000_000.0
-    counts_per_torque: float = 1_000_000.0
+    # Counts per N and per Nm; None: read on connect from the sensor's calibration (`netftcalapi.xml`, `calcpf` and
+    # `calcpt`) on its web server at this port.
+    counts_per_force: float | None = None
+    counts_per_torque: float | None = None
+    sensor_http_port: int = 80
+    # Set on connect over the sensor's web server: its RDT output rate (Hz; the leader averages the samples of
+    # each 2 ms cycle) and its low-pass filter code (`setuserfilter`, 0 = off, the cut-offs its manual lists for
+    # the sensor's ADC rate). None leaves the sensor's own setting.
+    sensor_rdt_rate_hz: int | None = 1000
+    sensor_filter_code: int | None = None
     sensor_stale_after_s: float = 0.1  # as the arm drivers' dead-man: 5 control steps at 50 Hz
     # The leader's TCP in its flange frame (m, rotation vector rad), set on connect when the controller's differs:
     # the handle's lever arm below and the mirroring (leader TCP onto follower TCP) are at this point. The default
@@ -163,6 +171,12 @@ class LeaderSettings:
             raise ValueError(f"servo_lookahead_s must lie in [0.03, 0.2] s, got {self.servo_lookahead_s}")
         if not 100.0 <= self.servo_gain <= 2000.0:
             raise ValueError(f"servo_gain must lie in [100, 2000], got {self.servo_gain}")
+        for name in ("counts_per_force", "counts_per_torque", "sensor_rdt_rate_hz"):
+            value = getattr(self, name)
+            if value is not None and not value > 0:
+                raise ValueError(f"{name} must be positive (or None), got {value}")
+        if self.sensor_filter_code is not None and not 0 <= self.sensor_filter_code <= 8:
+            raise ValueError(f"sensor_filter_code must lie in 0..8 (0 = off), got {self.sensor_filter_code}")
         if min(self.force_deadband_n, self.torque_deadband_nm) < 0.0:
             raise ValueError("deadbands must be non-negative")
         for name in ("gripper_input_bit", "enable_input_bit"):

@@ -150,16 +150,32 @@ def parse_calibration_xml(xml_text: str) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def fetch_calibration(sensor_ip: str, http_port: int = 80, timeout_s: float = 1.0) -> tuple[float, float]:
-    """Fetch `http://<sensor_ip>:<http_port>/netftcalapi.xml` (no proxy, bounded) and parse calcpf / calcpt."""
-    url = f"http://{sensor_ip}:{http_port}/netftcalapi.xml"
+def _http_get(sensor_ip: str, url: str, timeout_s: float, what: str) -> str:
+    """GET `url` from the sensor's web server (no proxy, bounded); its text, or `FTSensorNotResponding`."""
     opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
     try:
         with opener.open(url, timeout=timeout_s) as response:
-            text = response.read(1 << 20).decode("utf-8", errors="replace")
+            return response.read(1 << 20).decode("utf-8", errors="replace")
     except OSError as exc:
-        raise FTSensorNotResponding(f"Net F/T {sensor_ip}: cannot read calibration from {url}: {exc}") from exc
-    return parse_calibration_xml(text)
+        raise FTSensorNotResponding(f"Net F/T {sensor_ip}: cannot {what} ({url}): {exc}") from exc
+
+
+def fetch_calibration(sensor_ip: str, http_port: int = 80, timeout_s: float = 1.0) -> tuple[float, float]:
+    """Fetch `http://<sensor_ip>:<http_port>/netftcalapi.xml` (no proxy, bounded) and parse calcpf / calcpt."""
+    url = f"http://{sensor_ip}:{http_port}/netftcalapi.xml"
+    return parse_calibration_xml(_http_get(sensor_ip, url, timeout_s, "read its calibration"))
+
+
+def configure_stream(
+    sensor_ip: str, http_port: int, rdt_rate_hz: int | None, filter_code: int | None, timeout_s: float = 1.0
+) -> None:
+    """Set the sensor's RDT output rate (Hz, `comm.cgi?comrdtrate`) and its low-pass filter (`setting.cgi?
+    setuserfilter`, the code its manual lists: 0 = off) over its web server; None leaves a setting as it is."""
+    base = f"http://{sensor_ip}:{http_port}"
+    if rdt_rate_hz is not None:
+        _http_get(sensor_ip, f"{base}/comm.cgi?comrdtrate={int(rdt_rate_hz)}", timeout_s, "set its RDT rate")
+    if filter_code is not None:
+        _http_get(sensor_ip, f"{base}/setting.cgi?setuserfilter={int(filter_code)}", timeout_s, "set its filter")
 
 
 class NetFTReader:

@@ -21,7 +21,9 @@ import socket
 import struct
 import threading
 import time
+import urllib.parse
 from collections.abc import Callable
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Self
 
 import numpy as np
@@ -78,6 +80,17 @@ class FakeNetFT:
     def streaming(self) -> bool:
         """True while a start request is being answered (also while paused)."""
         return self._client is not None
+
+    @property
+    def counts_per_unit(self) -> tuple[float, float]:
+        """(counts per N, counts per Nm): the calibration this sensor's records are scaled by."""
+        return float(self._scale[0]), float(self._scale[3])
+
+    def set_rate_hz(self, rate_hz: float) -> None:
+        """The RDT output rate (Hz), as the sensor's `comm.cgi?comrdtrate` sets it."""
+        if not 0.0 < rate_hz <= 10_000.0:
+            raise ValueError(f"RDT rate {rate_hz} Hz is outside 1..10000")
+        self.period_s = 1.0 / rate_hz
 
     def pause_stream(self) -> None:
         """Stop sending records without ending the stream (a stalled sensor or cable)."""
@@ -194,3 +207,66 @@ class FakeNetFT:
                 next_send += self.period_s
                 if now - next_send > 10 * self.period_s:  # after a stall, do not burst to catch up
                     next_send = now + self.period_s
+
+
+class FakeNetFTWeb:
+    """The fake sensor's web server, what a driver configures a Net F/T through: `GET /netftcalapi.xml` (its
+    calibration, `calcpf` and `calcpt`), `GET /comm.cgi?comrdtrate=<Hz>` (its RDT output rate) and
+    `GET /setting.cgi?setuserfilter=<code>` (its low-pass filter code, stored: the fake does not filter)."""
+
+    def __init__(self, sensor: FakeNetFT, host: str, port: int = 80) -> None:
+        self.sensor, self.host, self.port = sensor, host, port
+        self.filter_code: int | None = None
+        self._server: ThreadingHTTPServer | None = None
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> Self:
+        web = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def do_GET(self) -> None:  # noqa: N802 (http.server's name)
+                status, body = web.answer(self.path)
+                data = body.encode()
+                self.send_response(status)
+                self.send_header("Content-Length", str(len(data)))
+                self.end_headers()
+                self.wfile.write(data)
+
+            def log_message(self, *args: object) -> None:
+                logger.debug("fake Net F/T web: " + args[0], *args[1:])
+
+        self._server = ThreadingHTTPServer((self.host, self.port), Handler)
+        self.port = self._server.server_address[1]
+        self._thread = threading.Thread(target=self._server.serve_forever, args=(0.1,), daemon=True)
+        self._thread.start()
+        return self
+
+    def answer(self, path: str) -> tuple[int, str]:
+        """(HTTP status, body) for a GET of `path`."""
+        url = urllib.parse.urlsplit(path)
+        query = dict(urllib.parse.parse_qsl(url.query))
+        per_force, per_torque = self.sensor.counts_per_unit
+        if url.path == "/netftcalapi.xml":
+            return 200, (
+                '<?xml version="1.0"?><netftCalibration>'
+                f"<calcpf>{per_force:g}</calcpf><calcpt>{per_torque:g}</calcpt></netftCalibration>"
+            )
+        try:
+            if url.path == "/comm.cgi" and "comrdtrate" in query:
+                self.sensor.set_rate_hz(float(query["comrdtrate"]))
+                return 200, f"RDT rate {query['comrdtrate']} Hz"
+            if url.path == "/setting.cgi" and "setuserfilter" in query:
+                code = int(query["setuserfilter"])
+                if not 0 <= code <= 8:
+                    raise ValueError(f"filter code {code}")
+                self.filter_code = code
+                return 200, f"filter {code}"
+        except ValueError as exc:
+            return 400, str(exc)
+        return 404, f"not served by the fake Net F/T: {path}"
+
+    def close(self) -> None:
+        if self._server is not None:
+            self._server.shutdown()
+            self._server.server_close()
+            self._server = None

@@ -9,7 +9,7 @@ from wrench_act.fake_ur.camera_server import CAMERA_PORT, FakeCameraServer
 from wrench_act.fake_ur.controller import FakeURController, FakeURSettings
 from wrench_act.fake_ur.dashboard import DashboardServer
 from wrench_act.fake_ur.handle import HandGrip, HandleModel, sensor_reading
-from wrench_act.fake_ur.netft_server import FakeNetFT
+from wrench_act.fake_ur.netft_server import FakeNetFT, FakeNetFTWeb
 from wrench_act.fake_ur.person import PersonSettings, ScriptedPerson, hand_wrench_to_sensor
 from wrench_act.fake_ur.robotiq_server import FakeRobotiq
 from wrench_act.fake_ur.rtde_server import RTDEServer
@@ -39,6 +39,11 @@ class FakeURConfig:
     handle: HandleModel = field(default_factory=HandleModel)
     # Leader only: how a hand holds the handle (`fake grip`).
     grip: HandGrip = field(default_factory=HandGrip)
+    # Leader only: the handle Net F/T's calibration (counts per N, per Nm; an Axia80's own differ by sensor), served
+    # with its rate and filter settings on this HTTP port, as a real Net F/T serves them on 80.
+    netft_counts_per_force: float = 1_000_000.0
+    netft_counts_per_torque: float = 250_000.0
+    netft_http_port: int = 80
     # Leader only: the bit of actual_digital_input_bits the enabling device drives (17 = tool digital input 1),
     # held from the start (`fake enable 0` releases it).
     enable_input_bit: int = 17
@@ -88,8 +93,16 @@ class FakeUR:
             self._sensor_rng = np.random.default_rng(config.twin.seed + 1)
             self._press_enable(True)
             # 500 Hz: the rate the leader driver consumes (an Axia80 streams up to 7.9 kHz; set its RDT rate to match).
-            self.netft = FakeNetFT(config.host, NETFT_PORT, wrench_source=self._sensor_reading, rate_hz=500.0)
-            servers.append(self.netft)
+            self.netft = FakeNetFT(
+                config.host,
+                NETFT_PORT,
+                wrench_source=self._sensor_reading,
+                rate_hz=500.0,
+                counts_per_force=config.netft_counts_per_force,
+                counts_per_torque=config.netft_counts_per_torque,
+            )
+            self.netft_web = FakeNetFTWeb(self.netft, config.host, config.netft_http_port)
+            servers += [self.netft, self.netft_web]
             self.dashboard.fake_commands.update(
                 push=self._push,
                 grip=self._grip,

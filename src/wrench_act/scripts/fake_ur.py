@@ -36,6 +36,9 @@ class FakeURCommand:
     # Leader only: a hand gripping the handle (`fake grip`): its stiffness (N/m) and damping (N s/m).
     grip_stiffness_n_m: float = flag(1000.0, check=positive)
     grip_damping_ns_m: float = flag(10.0, check=non_negative)
+    # Leader only: the HTTP port of the handle Net F/T's web server (calibration, RDT rate, filter); 80 as on the
+    # real sensor, which needs root: elsewhere pass another and the same --teleop.leader.sensor_http_port.
+    netft_http_port: int = flag(80, check=positive)
     # Seed of the first episode's scene.
     seed: int = flag(0, check=non_negative)
     # Camera images (pixels).
@@ -81,6 +84,7 @@ def main(argv: list[str] | None = None) -> None:
             person=a.person,
             handle=HandleModel(mass_kg=a.handle_mass_kg),
             grip=HandGrip(stiffness_n_m=a.grip_stiffness_n_m, damping_ns_m=a.grip_damping_ns_m),
+            netft_http_port=a.netft_http_port,
         )
     except ValueError as exc:
         raise SystemExit(f"wrench-act-fake-ur: {exc}") from None

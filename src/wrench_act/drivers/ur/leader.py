@@ -50,7 +50,7 @@ from wrench_act.control.leader_mirror import (
 )
 from wrench_act.drivers.config_ur_rtde import LeaderSettings
 from wrench_act.drivers.leader_stream import LeaderStreamSender
-from wrench_act.drivers.netft import NetFTConfig, NetFTReader
+from wrench_act.drivers.netft import NetFTConfig, NetFTReader, configure_stream, fetch_calibration
 from wrench_act.drivers.ur.constants import (
     ROBOT_MODE_RUNNING,
     RUNTIME_PLAYING,
@@ -107,15 +107,7 @@ class UrRtdeLeaderArm:
 
     def __init__(self, leader_ip: str, follower_ip: str, settings: LeaderSettings) -> None:
         self.leader_ip, self.follower_ip, self.settings = leader_ip, follower_ip, settings
-        self.sensor = NetFTReader(
-            NetFTConfig(
-                sensor_ip=settings.sensor_ip or leader_ip,
-                port=settings.sensor_port,
-                counts_per_force=settings.counts_per_force,
-                counts_per_torque=settings.counts_per_torque,
-                stale_after_s=settings.sensor_stale_after_s,
-            )
-        )
+        self.sensor: NetFTReader | None = None  # built on connect, with the sensor's calibration
         self._control = self._receive = self._follower = None
         self._handle = None
         self._thread: threading.Thread | None = None
@@ -155,6 +147,7 @@ class UrRtdeLeaderArm:
                     )
             self._control = rtde_control.RTDEControlInterface(self.leader_ip, s.frequency_hz)
             ensure_tcp_offset(self._control, s.tcp_offset, f"leader UR5e {self.leader_ip}")
+            self.sensor = self._open_sensor()
             self.sensor.start()
             if s.leader_stream is not None:
                 self._stream = LeaderStreamSender(s.leader_stream)
@@ -165,6 +158,29 @@ class UrRtdeLeaderArm:
             self._close()
             raise ArmConnectionLostError(f"leader {self.leader_ip} / follower {self.follower_ip}: {exc}") from exc
         self._fault = None
+
+    def _open_sensor(self) -> NetFTReader:
+        """The handle's Net F/T with its rate and filter set and its counts scale read from its calibration,
+        unless the settings give them."""
+        s = self.settings
+        ip = s.sensor_ip or self.leader_ip
+        configure_stream(ip, s.sensor_http_port, s.sensor_rdt_rate_hz, s.sensor_filter_code)
+        per_force, per_torque = s.counts_per_force, s.counts_per_torque
+        if per_force is None or per_torque is None:
+            try:
+                read_force, read_torque = fetch_calibration(ip, s.sensor_http_port)
+            except ValueError as exc:  # a calibration page without the fields, or not a number
+                raise SafetyFaultError(f"Net F/T {ip}: {exc}; set --teleop.leader.counts_per_force/torque") from exc
+            per_force, per_torque = per_force or read_force, per_torque or read_torque
+            logger.info("Net F/T %s: %g counts/N, %g counts/Nm", ip, per_force, per_torque)
+        config = NetFTConfig(
+            sensor_ip=ip,
+            port=s.sensor_port,
+            counts_per_force=per_force,
+            counts_per_torque=per_torque,
+            stale_after_s=s.sensor_stale_after_s,
+        )
+        return NetFTReader(config)
 
     def _r_base_sensor(self, tcp_pose: np.ndarray) -> np.ndarray:
         return rotvec_to_matrix(np.asarray(tcp_pose[3:], dtype=float)) @ self._r_tcp_sensor
@@ -434,7 +450,8 @@ class UrRtdeLeaderArm:
         self._close()
 
     def _close(self) -> None:
-        self.sensor.stop()
+        if self.sensor is not None:
+            self.sensor.stop()
         if self._stream is not None:
             self._stream.close()
             self._stream = None
