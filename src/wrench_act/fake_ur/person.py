@@ -6,6 +6,12 @@ scripted operator decide the hand wrench (base frame at the TCP, N, Nm) and the 
 wrench into what the leader's handle sensor reads: the load on the sensor, in the sensor frame, about its origin.
 The gripper command is the leader's tool digital input (held = close).
 
+The hand holds the handle through a grip (`HandGrip`, a spring-damper, 1,000 N/m by default): at each decision it
+places itself where the grip pushes the intended force at the handle's pose then, and holds still until the next;
+between decisions the sensor reads what the grip pushes as the handle moves (at the Net F/T's rate). So the
+handle's own motion, the leader mirroring the follower, feeds back into the push, as with a real hand. Torques
+pass as intended.
+
 The person keeps their hands off the handle until the follower is in force mode (so the leader's tare on connect
 sees an untouched handle), then starts an episode on a freshly reset scene. Between episodes they reset the
 follower's scene, as a person resets the cell: after a success held for `hold_after_success_s`, or at the task's
@@ -17,11 +23,12 @@ import logging
 import socket
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from wrench_act.fake_ur.controller import FakeURController
+from wrench_act.fake_ur.handle import HandGrip
 from wrench_act.sim.operators import OperatorInput, make_operator
 from wrench_act.spatial import cross3
 
@@ -39,6 +46,8 @@ class PersonSettings:
     hold_after_success_s: float = 0.5
     # Bit of actual_digital_input_bits the person's gripper button drives (16 = tool digital input 0).
     gripper_input_bit: int = 16
+    # How the hand holds the handle.
+    grip: HandGrip = field(default_factory=HandGrip)
 
 
 def hand_wrench_to_sensor(leader: FakeURController, hand_wrench: np.ndarray) -> np.ndarray:
@@ -60,7 +69,8 @@ class ScriptedPerson:
     def __init__(self, leader: FakeURController, settings: PersonSettings) -> None:
         self.leader, self.settings = leader, settings
         self.operator = make_operator(settings.task, seed=settings.seed)
-        self._sensor_wrench = np.zeros(6)
+        self._hand_position: np.ndarray | None = None  # where the hand holds still (m, base); None: hands off
+        self._hand_torque = np.zeros(3)  # the torque the hand applies (Nm, base frame at the TCP)
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -72,7 +82,31 @@ class ScriptedPerson:
     def sensor_wrench(self) -> np.ndarray:
         """What the leader's handle sensor reads now (N, Nm, sensor frame): the FakeNetFT's source."""
         with self._lock:
-            return self._sensor_wrench.copy()
+            hand, torque = self._hand_position, self._hand_torque.copy()
+        if hand is None:
+            return np.zeros(6)
+        position, velocity = self._handle_motion()
+        force = self.settings.grip.force(hand, position, velocity)
+        return self._to_sensor(np.concatenate([force, torque]))
+
+    def _handle_motion(self) -> tuple[np.ndarray, np.ndarray]:
+        """The leader TCP's position (m) and velocity (m/s), base frame: where the hand grips the handle."""
+        with self.leader.lock:
+            twin = self.leader.twin
+            twin.forward()
+            return twin.tcp_pose_matrix()[0].copy(), twin.tcp_twist()[:3].copy()
+
+    def _hold(self, hand_wrench: np.ndarray) -> None:
+        """Place the hand where its grip pushes `hand_wrench`'s force (N) at the handle now, and hold still."""
+        position, velocity = self._handle_motion()
+        grip = self.settings.grip
+        hand = position + (hand_wrench[:3] + grip.damping_ns_m * velocity) / grip.stiffness_n_m
+        with self._lock:
+            self._hand_position, self._hand_torque = hand, hand_wrench[3:].copy()
+
+    def _let_go(self) -> None:
+        with self._lock:
+            self._hand_position = None
 
     def start(self) -> "ScriptedPerson":
         self._thread = threading.Thread(target=self._run, name="scripted-person", daemon=True)
@@ -105,9 +139,8 @@ class ScriptedPerson:
             try:
                 reply = self._ask("fake state")
             except OSError:
-                self._disconnect()  # the follower fake is not up (yet): the hand rests on the handle
-                with self._lock:
-                    self._sensor_wrench = np.zeros(6)
+                self._disconnect()  # the follower fake is not up (yet): hands off the handle
+                self._let_go()
                 continue
             if not reply.startswith("fake: {"):
                 continue
@@ -116,8 +149,7 @@ class ScriptedPerson:
     def _step(self, state: dict) -> None:
         if not state["force_mode"]:
             self._started = False
-            with self._lock:
-                self._sensor_wrench = np.zeros(6)
+            self._let_go()
             self._press_gripper_button(False)
             return
         if not self._started:
@@ -136,8 +168,7 @@ class ScriptedPerson:
             goal=goal,
         )
         hand_wrench, gripper = self.operator.act(obs)
-        with self._lock:
-            self._sensor_wrench = self._to_sensor(np.asarray(hand_wrench, dtype=float))
+        self._hold(np.asarray(hand_wrench, dtype=float))
         self._press_gripper_button(gripper > 0.5)
         self._maybe_reset_scene(state)
 

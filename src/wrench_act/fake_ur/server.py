@@ -87,7 +87,9 @@ class FakeUR:
             # The leader moves in free space above the follower's scene: its own copy of the scene never collides.
             self.controller.twin.disable_contacts()
             if config.follower_host is not None and config.person == "scripted":
-                person = PersonSettings(config.follower_host, task=config.twin.task, seed=config.twin.seed)
+                person = PersonSettings(
+                    config.follower_host, task=config.twin.task, seed=config.twin.seed, grip=config.grip
+                )
                 self.person = ScriptedPerson(self.controller, person)
             self._hand_source = self.person.sensor_wrench if self.person is not None else self._pushed_sensor_wrench
             self._sensor_rng = np.random.default_rng(config.twin.seed + 1)

@@ -33,7 +33,7 @@ class FakeURCommand:
     person: str = flag("scripted", check=one_of(("scripted", "idle")))
     # Leader only: the handle's mass on its Axia80 (kg); its weight loads the sensor as on the real pair.
     handle_mass_kg: float = flag(0.4, check=non_negative)
-    # Leader only: a hand gripping the handle (`fake grip`): its stiffness (N/m) and damping (N s/m).
+    # Leader only: how a hand grips the handle (the scripted person's, `fake grip`'s): stiffness (N/m), damping (N s/m).
     grip_stiffness_n_m: float = flag(1000.0, check=positive)
     grip_damping_ns_m: float = flag(10.0, check=non_negative)
     # Leader only: the HTTP port of the handle Net F/T's web server (calibration, RDT rate, filter); 80 as on the
