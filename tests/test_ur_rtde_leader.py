@@ -174,6 +174,22 @@ def test_handle_sensor_fault_is_a_clear_error_and_the_follower_falls_back_to_zer
     assert state.watchdog_tripped
 
 
+def test_the_leader_reads_the_followers_wrench_at_its_tcp_as_the_follower_reports_it(pair) -> None:
+    """A 20 N sideways load on the follower's tool: the wrench the leader reads from the follower's controller
+    (whose torque is about the flange) is the one the follower's own driver reports at the TCP; unconverted, the
+    torque would differ by 20 N x 0.165 m = 3.3 Nm."""
+    teleop, robot = pair
+    assert dashboard(FOLLOWER, "fake lean 0 20 0").startswith("fake:")
+    try:
+        time.sleep(0.3)
+        seen_by_leader = teleop.arm.read_follower_state().tcp_wrench
+        reported = robot.arm.read_state().tcp_wrench
+    finally:
+        dashboard(FOLLOWER, "fake lean 0 0 0")
+    assert abs(reported[1]) > 15.0, reported
+    np.testing.assert_allclose(seen_by_leader, reported, atol=0.3)
+
+
 def test_leader_stops_mirroring_a_follower_in_protective_stop(pair) -> None:
     teleop, robot = pair
     teleoperate(teleop, robot, 0.2)

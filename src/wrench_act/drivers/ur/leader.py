@@ -60,6 +60,7 @@ from wrench_act.drivers.ur.constants import (
     SILENT_CYCLES_BEFORE_HOLD,
 )
 from wrench_act.drivers.ur.faults import ControllerFault, Fault, safety_stop
+from wrench_act.drivers.ur.follower import tcp_wrench_from_actual_tcp_force
 from wrench_act.drivers.ur.interfaces import (
     disconnect_interfaces,
     end_driver_loop,
@@ -108,6 +109,7 @@ class UrRtdeLeaderArm:
     def __init__(self, leader_ip: str, follower_ip: str, settings: LeaderSettings) -> None:
         self.leader_ip, self.follower_ip, self.settings = leader_ip, follower_ip, settings
         self.sensor: NetFTReader | None = None  # built on connect, with the sensor's calibration
+        self._tcp_offset = np.zeros(6)  # the leader controller's TCP in its flange frame (m, rad), read on connect
         self._control = self._receive = self._follower = None
         self._handle = None
         self._thread: threading.Thread | None = None
@@ -147,6 +149,7 @@ class UrRtdeLeaderArm:
                     )
             self._control = rtde_control.RTDEControlInterface(self.leader_ip, s.frequency_hz)
             ensure_tcp_offset(self._control, s.tcp_offset, f"leader UR5e {self.leader_ip}")
+            self._tcp_offset = np.asarray(self._control.getTCPOffset(), dtype=float)
             self.sensor = self._open_sensor()
             self.sensor.start()
             if s.leader_stream is not None:
@@ -366,11 +369,14 @@ class UrRtdeLeaderArm:
         """The follower's state as the leader reads it from the follower controller."""
         self._require()
         r = self._follower
+        pose = np.asarray(r.getActualTCPPose(), dtype=float)
         return ArmState(
             time_s=float(r.getTimestamp()),
-            tcp_pose=np.asarray(r.getActualTCPPose(), dtype=float),
+            tcp_pose=pose,
             tcp_twist=np.asarray(r.getActualTCPSpeed(), dtype=float),
-            tcp_wrench=-np.asarray(r.getActualTCPForce(), dtype=float),
+            # actual_TCP_force's torque is about the follower's flange; the mirroring's premise is that both arms
+            # carry the same tool tip, so the leader's TCP offset moves it to the follower's TCP.
+            tcp_wrench=tcp_wrench_from_actual_tcp_force(np.asarray(r.getActualTCPForce()), pose, self._tcp_offset),
             gripper_pos=0.0,
         )
 
