@@ -220,6 +220,31 @@ def test_configured_tcp_offset_is_set_on_connect_when_the_controller_differs(fak
         np.testing.assert_allclose(json.loads(printed), offset, atol=1e-9)
 
 
+def test_a_new_tcp_moves_the_reported_pose_by_the_offset_in_the_tool_frame(fake) -> None:
+    """setTcp takes effect as on the robot: 2 cm more along the tool's z axis moves the reported TCP position by
+    2 cm along that axis (base frame), and the old offset brings it back."""
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    script = (
+        "import json, time\n"
+        "import numpy as np\n"
+        "from wrench_act.spatial import rotvec_to_matrix\n"
+        "before = np.asarray(receive.getActualTCPPose())\n"
+        "tcp = np.asarray(control.getTCPOffset())\n"
+        "assert control.setTcp(list(tcp + [0.0, 0.0, 0.02, 0.0, 0.0, 0.0]))\n"
+        "time.sleep(0.1)\n"
+        "after = np.asarray(receive.getActualTCPPose())\n"
+        "assert control.setTcp(list(tcp))\n"
+        "time.sleep(0.1)\n"
+        "back = np.asarray(receive.getActualTCPPose())\n"
+        "expected = before[:3] + rotvec_to_matrix(before[3:]) @ np.array([0.0, 0.0, 0.02])\n"
+        "print(json.dumps([after[:3].tolist(), expected.tolist(), back[:3].tolist(), before[:3].tolist()]))"
+    )
+    with rtde_session(HOST, script) as printed:
+        after, expected, back, before = (np.asarray(v) for v in json.loads(printed))
+    np.testing.assert_allclose(after, expected, atol=2e-4)
+    np.testing.assert_allclose(back, before, atol=2e-4)
+
+
 def test_stalled_vr_stream_releases_the_real_follower_to_its_watchdog(fake, make_follower, tmp_path) -> None:
     """The pose follower on the ur_rtde driver, driven by the WebXR teleoperator: when the page's stream stalls,
     get_action waits, the driver's 500 Hz loop gets no fresh target and its watchdog leaves zero wrench plus

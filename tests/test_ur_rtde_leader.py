@@ -449,6 +449,41 @@ def test_a_follower_pose_jump_is_re_aligned_slowly_with_zero_wrench_meanwhile(pa
     assert wrenches[-1] < -4.0, "mirroring did not resume after the re-alignment"
 
 
+def test_a_new_follower_tcp_after_the_leader_mirrors_is_re_aligned_not_chased(calibration_dir) -> None:
+    """The leader mirrors; then the follower's controller is given a TCP 2 cm further along the tool axis, which
+    jumps its reported pose by 2 cm: the leader does not chase it at servo speed but re-aligns at the approach
+    speed, with zero wrench as the action meanwhile, and ends on the new pose."""
+    reset_fakes()
+    dashboard(LEADER, "fake push 0 0 -3 0 0 0")
+    teleop = UR5eBilateralLeader(leader_config(calibration_dir))
+    teleop.connect()
+    script = (
+        "import numpy as np\n"
+        "tcp = np.asarray(control.getTCPOffset())\n"
+        "assert control.setTcp(list(tcp + [0.0, 0.0, 0.02, 0.0, 0.0, 0.0]))"
+    )
+    try:
+        teleop.get_action()
+        with rtde_session(FOLLOWER, script):
+            path, zero_periods = [], 0
+            for _ in range(round(1.5 / PERIOD_S)):
+                action = teleop.get_action()
+                zero_periods += all(action[name] == 0.0 for name in WRENCH_NAMES)
+                path.append((time.monotonic(), teleop.arm.read_state().tcp_pose[:3]))
+                time.sleep(PERIOD_S)
+            follower = teleop.arm.read_follower_state().tcp_pose[:3]
+            leader = teleop.arm.read_state().tcp_pose[:3]
+    finally:
+        teleop.disconnect()
+    times, positions = np.array([t for t, _ in path]), np.array([p for _, p in path])
+    speeds = np.linalg.norm(positions[5:] - positions[:-5], axis=1) / (times[5:] - times[:-5])
+    assert max(speeds) < 1.5 * LOOSE_LEADER.approach_speed_m_s, f"the leader chased the jump at {max(speeds):.3f} m/s"
+    assert zero_periods * PERIOD_S > 0.5 * 0.02 / LOOSE_LEADER.approach_speed_m_s, zero_periods
+    assert np.linalg.norm(leader - follower) < 0.002, (
+        f"the leader ended {np.linalg.norm(leader - follower) * 1e3:.1f} mm off"
+    )
+
+
 def test_leader_sets_its_tcp_to_the_configured_tool_tip(calibration_dir) -> None:
     """The handle's lever arm and the mirroring are at the leader's TCP: connect leaves the controller with the
     configured one, whatever it had before."""

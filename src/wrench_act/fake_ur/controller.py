@@ -34,9 +34,10 @@ from wrench_act.fake_ur.rtde_outputs import (
     rtde_outputs,
 )
 from wrench_act.fake_ur.rtde_protocol import REGISTER_COUNT
+from wrench_act.fake_ur.tcp_frame import TcpShift
 from wrench_act.sim.config_twin import TwinConfig
 from wrench_act.sim.twin import Ur5eTwin
-from wrench_act.spatial import matrix_to_rotvec, rotvec_to_matrix, transport_wrench
+from wrench_act.spatial import matrix_to_rotvec, transport_wrench
 
 logger = logging.getLogger(__name__)
 
@@ -102,6 +103,7 @@ class FakeURController:
         self.payload_mass_kg = self.twin.payload_mass_kg
         self.payload_cog_m = np.zeros(3)
         self.tcp_offset = self._model_tcp_offset()
+        self._tcp_shift = TcpShift.between(self.tcp_offset, self.tcp_offset)
         self.digital_input_bits = 0  # actual_digital_input_bits: standard 0-7, configurable 8-15, tool 16-17
         self.script: VirtualControlScript | None = None
         self.timestamp_s = 0.0
@@ -324,13 +326,14 @@ class FakeURController:
         self.motion.end_force_mode()
 
     def move_l(self, pose: np.ndarray, speed: float, acceleration: float) -> None:
-        self.motion.move_l(pose, speed, self.timestamp_s)
+        self.motion.move_l(self._tcp_shift.model_pose(pose), speed, self.timestamp_s)
 
     def servo_l(self, pose: np.ndarray, time_s: float, lookahead_s: float, gain: float) -> None:
-        self.motion.servo_l(pose)
+        self.motion.servo_l(self._tcp_shift.model_pose(pose))
 
     def speed_l(self, twist: np.ndarray, acceleration: float, time_s: float) -> None:
-        self.motion.speed_l(twist, acceleration, time_s, self.timestamp_s)
+        model_twist = self._tcp_shift.model_twist(twist, self.twin.tcp_pose_matrix()[1])
+        self.motion.speed_l(model_twist, acceleration, time_s, self.timestamp_s)
 
     def stop_l(self, deceleration: float) -> None:
         self.motion.stop_l(deceleration)
@@ -367,8 +370,10 @@ class FakeURController:
         fm.settings = replace(fm.settings, **fields)
 
     def set_tcp(self, pose: np.ndarray) -> None:
+        """setTcp takes effect as on the robot: poses, twists and position targets are at the new TCP from the next
+        cycle. Force mode's torque stays about the model's tool point (the twin's physics has one)."""
         self.tcp_offset = np.asarray(pose, dtype=float)
-        self._log_event("set_tcp: the twin's TCP is fixed by its model; the offset is stored and reported only")
+        self._tcp_shift = TcpShift.between(self._model_tcp_offset(), self.tcp_offset)
 
     def set_watchdog(self, min_frequency_hz: float) -> None:
         self._watchdog_period_s = 1.0 / min_frequency_hz if min_frequency_hz > 0 else None
@@ -391,20 +396,20 @@ class FakeURController:
     def _cycle_state(self) -> CycleState:
         twin = self.twin
         twin.forward()
-        pose = twin.tcp_pose()
-        pose[3:] = matrix_to_rotvec(rotvec_to_matrix(pose[3:]))
+        shift = self._tcp_shift
+        pose = shift.reported_pose(twin.tcp_pose())
         p_flange = twin.ft_sensor_pose()[0]
         goal = self.motion.goal
         return CycleState(
             timestamp_s=self.timestamp_s,
             tcp_pose=pose,
-            tcp_twist=twin.tcp_twist().copy(),
+            tcp_twist=shift.reported_twist(twin.tcp_twist(), twin.tcp_pose_matrix()[1]),
             env_on_tool_at_flange=transport_wrench(-twin.measured_wrench, twin.tcp_pose_matrix()[0], p_flange),
             raw_env_on_tool=-(twin.measured_wrench + twin.ft_bias),
             q=twin.joint_positions(),
             qd=twin.joint_velocities(),
             target_q=twin.q_ref.copy(),
-            target_pose=goal if goal is not None else pose,
+            target_pose=shift.reported_pose(goal) if goal is not None else pose,
             target_twist=self.motion.twist.copy(),
             digital_input_bits=self.digital_input_bits,
             robot_mode=self.robot_mode,
