@@ -21,7 +21,6 @@ from wrench_act.drivers.config_ur_rtde import LeaderSettings, LeaderStreamSettin
 from wrench_act.drivers.netft import FTSensorFault, FTSensorStale, FTTareRefused
 from wrench_act.errors import SafetyFaultError
 from wrench_act.features import GRIPPER_NAME, WRENCH_NAMES
-from wrench_act.safety import SafetyLimits
 from wrench_act.spatial import rotation_error, rotvec_to_matrix
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
@@ -353,7 +352,7 @@ def test_a_follower_waiting_for_a_leader_stream_that_never_comes_refuses_actions
     without it, or another port): send_action is an error naming the address, and the follower holds zero wrench."""
     reset_fakes()
     robot = make_follower(backend="ur_rtde", robot_ip=FOLLOWER, ur_rtde=LOOSE_FOLLOWER, bring_up_without_cameras=True)
-    time.sleep(2 * SafetyLimits().watchdog_timeout_s)
+    time.sleep(STREAM.silent_error_after_s + 0.1)
     action = dict.fromkeys(WRENCH_NAMES, 0.0) | {"wrench.fz": -5.0, GRIPPER_NAME: 0.0}
     with pytest.raises(SafetyFaultError, match=f"no wrench on the leader stream \\({STREAM.host}:{STREAM.port}\\)"):
         robot.send_action(action)

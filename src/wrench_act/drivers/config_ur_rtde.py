@@ -35,10 +35,16 @@ class LeaderStreamSettings:
 
     host: str = "127.0.0.1"
     port: int = 30060
+    # The follower's `send_action` is an error once no wrench has arrived for this long (s): no leader streams to
+    # this address, or it stopped. Shorter gaps (a stalled host) leave the command loop's watchdog to hold zero
+    # wrench after its 0.1 s.
+    silent_error_after_s: float = 1.0
 
     def __post_init__(self) -> None:
         if not 0 < self.port < 65536:
             raise ValueError(f"leader stream port must lie in 1..65535, got {self.port}")
+        if self.silent_error_after_s <= 0.0:
+            raise ValueError(f"silent_error_after_s must be positive, got {self.silent_error_after_s}")
 
 
 @dataclass

@@ -430,17 +430,18 @@ class UrRtdeFollowerArm:
 
     def _streamed_target(self, wrench: np.ndarray) -> np.ndarray:
         """With the leader stream, the recorder's wrench (the period's mean) is only checked: the target it would
-        set is already held, 500 times a second. The held target is returned; a silent stream is an error."""
+        set is already held, 500 times a second. The held target is returned (zero once the stream is older than
+        the watchdog's limit); a stream silent for `silent_error_after_s` is an error."""
         check_wrench(wrench)
         silent_s = time.monotonic() - self._stream_received_s
-        if silent_s > self.loop.limits.watchdog_timeout_s:
+        if silent_s > self._stream.settings.silent_error_after_s:
             where = f"{self._stream.settings.host}:{self._stream.settings.port}"
             raise SafetyFaultError(
                 f"UR5e {self.robot_ip}: no wrench on the leader stream ({where}) for {silent_s * 1e3:.0f} ms; the "
                 "follower holds zero wrench. Is ur5e_bilateral_leader mirroring this follower with the same "
                 "leader_stream address?"
             )
-        return self.loop.target
+        return self.loop.target if silent_s <= self.loop.limits.watchdog_timeout_s else np.zeros(6)
 
     def clear_target(self) -> None:
         with self._lock:
