@@ -322,7 +322,10 @@ def test_releasing_the_enabling_input_mid_push_holds_the_follower(pair) -> None:
     follower damps to rest and stays there, the push still on the handle."""
     teleop, robot = pair
     dashboard(LEADER, "fake push 5 0 0 0 0 0")
-    before = teleoperate(teleop, robot, 0.6)[-1]
+    # A leader parked far off by an earlier test may still be re-aligning (zero actions) for a moment.
+    deadline = time.monotonic() + 3.0
+    while (before := teleoperate(teleop, robot, 0.6)[-1])["wrench.fx"] <= 4.0 and time.monotonic() < deadline:
+        pass
     assert before["wrench.fx"] > 4.0
     assert robot.arm.read_state().commanded_wrench[0] > 0.0
     assert dashboard(LEADER, "fake enable 0").startswith("fake: enabling input released")
