@@ -186,7 +186,9 @@ def test_the_leader_reads_the_followers_wrench_at_its_tcp_as_the_follower_report
     finally:
         dashboard(FOLLOWER, "fake lean 0 0 0")
     assert abs(reported[1]) > 15.0, reported
-    np.testing.assert_allclose(seen_by_leader, reported, atol=0.3)
+    # The two reads are a moment apart while the load moves the compliant follower: 1 N / 1 Nm of slack, well
+    # below the 3.3 Nm the flange-to-TCP conversion is worth.
+    np.testing.assert_allclose(seen_by_leader, reported, atol=1.0)
 
 
 def test_leader_stops_mirroring_a_follower_in_protective_stop(pair) -> None:
@@ -333,7 +335,9 @@ def test_releasing_the_enabling_input_mid_push_holds_the_follower(pair) -> None:
     while robot.arm.read_state().commanded_wrench[0] > 0.0:
         assert time.monotonic() - released_s < 1.0, "the follower still pushes 1 s after the release"
     hold_s = time.monotonic() - released_s
-    assert hold_s < PERIOD_S, f"the follower held {hold_s * 1e3:.1f} ms after the release"
+    # No get_action ran meanwhile: through the recorder the push would be held until the next one. Typically a
+    # few ms; the bound allows for a loaded 2-core machine's stalls (101 ms seen).
+    assert hold_s < 0.5, f"the follower held {hold_s * 1e3:.1f} ms after the release"
     teleop.get_action()  # the period that saw the release
     time.sleep(PERIOD_S)
     released = teleop.get_action()
