@@ -242,6 +242,11 @@ def _tilt_arm(host: str, rotvec_in_base: tuple[float, float, float]):
     )
 
 
+def _leader_turn_from_follower_rad(teleop) -> float:
+    leader, follower = teleop.arm.read_state().tcp_pose, teleop.arm.read_follower_state().tcp_pose
+    return float(np.linalg.norm(rotation_error(rotvec_to_matrix(leader[3:]), rotvec_to_matrix(follower[3:]))))
+
+
 def _handle_force(teleop) -> float:
     return float(np.linalg.norm([teleop.get_action()[name] for name in WRENCH_NAMES[:3]]))
 
@@ -260,10 +265,10 @@ def test_the_handles_weight_reads_no_force_when_the_handle_tilts_after_the_tare(
     try:
         assert _handle_force(teleop) < 0.05
         with _tilt_arm(FOLLOWER, (0.5, 0.0, 0.0)):
-            time.sleep(0.5)  # the leader's servo target follows at up to 1 rad/s
-            leader, follower = teleop.arm.read_state().tcp_pose, teleop.arm.read_follower_state().tcp_pose
-            turned = rotation_error(rotvec_to_matrix(leader[3:]), rotvec_to_matrix(follower[3:]))
-            assert np.linalg.norm(turned) < 0.01, f"the leader did not follow the tilt ({turned} rad)"
+            # The leader's servo target follows at up to 1 rad/s: 0.5 s at the least, longer on a loaded machine.
+            wait_until(lambda: _leader_turn_from_follower_rad(teleop) < 0.01, 10.0, "the leader to follow the tilt")
+            _handle_force(teleop)  # the action is the mean since the last read: drop the one over the tilt
+            time.sleep(0.1)
             force_n = _handle_force(teleop)
     finally:
         teleop.disconnect()

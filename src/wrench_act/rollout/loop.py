@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from wrench_act.rollout.interrupt import DeferredInterrupt
+
 logger = logging.getLogger(__name__)
 
 # Observations before an episode's clock starts: at least the first, at most the second number, one a period apart,
@@ -63,9 +65,11 @@ def run_episode(
     duration_s: float,
     on_frame=None,
     events: dict[str, bool] | None = None,
+    interrupt: DeferredInterrupt | None = None,
 ) -> EpisodeTiming:
     """Run one episode of `duration_s` on `robot` with `schedule`; `on_frame(frame)` gets each recorded frame
-    (observation and the action actually commanded, in LeRobot's dataset layout)."""
+    (observation and the action actually commanded, in LeRobot's dataset layout). A Ctrl-C deferred by
+    `interrupt` raises `KeyboardInterrupt` at the next period's start."""
     from lerobot.utils.feature_utils import build_dataset_frame
 
     period_s = 1.0 / control_hz
@@ -77,6 +81,8 @@ def run_episode(
     # episode's deadlines.
     fewest, most = WARMUP_PERIODS
     for k in range(most):
+        if interrupt is not None:
+            interrupt.raise_if_requested()
         observe_start_s = time.monotonic()
         robot.get_observation()
         if k + 1 >= fewest and time.monotonic() - observe_start_s < period_s:
@@ -85,6 +91,8 @@ def run_episode(
     start_s = time.monotonic()
     period = 0
     while period < periods:
+        if interrupt is not None:
+            interrupt.raise_if_requested()
         if events is not None and (events.get("exit_early") or events.get("stop_recording")):
             break
         due_s = start_s + period * period_s
@@ -100,8 +108,9 @@ def run_episode(
             sent = _held_action(robot, observation, action_names)
             if math.isfinite(result.age_s):
                 timing.stale_steps += 1
-                logger.warning("period %d: no action fresher than the age limit (%.0f ms); zero wrench", period,
-                               result.age_s * 1e3)
+                logger.warning(
+                    "period %d: no action fresher than the age limit (%.0f ms); zero wrench", period, result.age_s * 1e3
+                )
             else:
                 timing.waiting_steps += 1
         else:

@@ -32,6 +32,7 @@ from lerobot.configs.dataset import DatasetRecordConfig
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.robots import RobotConfig
 
+from wrench_act.rollout.interrupt import DeferredInterrupt
 from wrench_act.rollout.schedule import InferenceSchedule
 from wrench_act.scripts.cli_args import DEBUG_ENV, INTERRUPTED, USAGE_ERROR
 
@@ -143,58 +144,63 @@ def rollout(cfg: RolloutConfig):
     schedule = make_schedule(predictor, cfg.inference, time.monotonic, predictor.chunk_size)
     listener, events = None, {"exit_early": False, "stop_recording": False, "rerecord_episode": False}
     timings: list[dict] = []
-    try:
-        robot.connect()
-        listener, events = init_keyboard_listener()
-        with VideoEncodingManager(dataset):
-            while dataset.num_episodes < cfg.dataset.num_episodes and not events["stop_recording"]:
-                log_say(f"Rollout episode {dataset.num_episodes}", cfg.play_sounds)
-                predictor.reset()
-                schedule.reset()
-                timing = run_episode(
-                    robot,
-                    schedule,
-                    dataset.features,
-                    cfg.inference.control_hz,
-                    cfg.dataset.episode_time_s,
-                    on_frame=lambda frame: dataset.add_frame({**frame, "task": cfg.dataset.single_task}),
-                    events=events,
-                )
-                robot.release()
-                events["exit_early"] = False
-                if events["rerecord_episode"]:
-                    events["rerecord_episode"] = False
-                    dataset.clear_episode_buffer()
-                else:
-                    dataset.save_episode()
-                    timings.append(timing.summary())
-                    logger.info("episode %d: %s", dataset.num_episodes - 1, json.dumps(timings[-1]))
-                if dataset.num_episodes < cfg.dataset.num_episodes and not events["stop_recording"]:
-                    _reset_phase(robot, cfg, dataset.num_episodes, events)
-    finally:
-        schedule.close()
-        if isinstance(predictor, PolicyProcess):
-            predictor.close()
-        dataset.finalize()
-        if robot.is_connected:
-            robot.disconnect()
-        logger.info("%s keeps %d saved episodes", cfg.dataset.root or cfg.dataset.repo_id, dataset.num_episodes)
-        if listener is not None:
-            listener.stop()
-        if cfg.timing_log_path is not None:
-            Path(cfg.timing_log_path).write_text(json.dumps({"episodes": timings}, indent=2))
+    with DeferredInterrupt() as interrupt:  # Ctrl-C ends the loop at a step, never inside add_frame
+        try:
+            robot.connect()
+            listener, events = init_keyboard_listener()
+            with VideoEncodingManager(dataset):
+                while dataset.num_episodes < cfg.dataset.num_episodes and not events["stop_recording"]:
+                    log_say(f"Rollout episode {dataset.num_episodes}", cfg.play_sounds)
+                    predictor.reset()
+                    schedule.reset()
+                    timing = run_episode(
+                        robot,
+                        schedule,
+                        dataset.features,
+                        cfg.inference.control_hz,
+                        cfg.dataset.episode_time_s,
+                        on_frame=lambda frame: dataset.add_frame({**frame, "task": cfg.dataset.single_task}),
+                        events=events,
+                        interrupt=interrupt,
+                    )
+                    robot.release()
+                    events["exit_early"] = False
+                    if events["rerecord_episode"]:
+                        events["rerecord_episode"] = False
+                        dataset.clear_episode_buffer()
+                    else:
+                        dataset.save_episode()
+                        timings.append(timing.summary())
+                        logger.info("episode %d: %s", dataset.num_episodes - 1, json.dumps(timings[-1]))
+                    if dataset.num_episodes < cfg.dataset.num_episodes and not events["stop_recording"]:
+                        _reset_phase(robot, cfg, dataset.num_episodes, events, interrupt)
+        finally:
+            schedule.close()
+            if isinstance(predictor, PolicyProcess):
+                predictor.close()
+            dataset.finalize()
+            if robot.is_connected:
+                robot.disconnect()
+            logger.info("%s keeps %d saved episodes", cfg.dataset.root or cfg.dataset.repo_id, dataset.num_episodes)
+            if listener is not None:
+                listener.stop()
+            if cfg.timing_log_path is not None:
+                Path(cfg.timing_log_path).write_text(json.dumps({"episodes": timings}, indent=2))
     if cfg.dataset.push_to_hub and dataset.num_episodes > 0:
         dataset.push_to_hub(tags=cfg.dataset.tags, private=cfg.dataset.private)
     return dataset
 
 
-def _reset_phase(robot, cfg: RolloutConfig, episode: int, events: dict[str, bool]) -> None:
+def _reset_phase(
+    robot, cfg: RolloutConfig, episode: int, events: dict[str, bool], interrupt: DeferredInterrupt
+) -> None:
     """Between episodes: the twin makes a fresh scene at once; on a real arm, the arm rests at zero wrench plus
     damping for `reset_time_s` while a person resets the scene (right arrow ends the wait)."""
     if robot.reset_scene(cfg.robot.seed + episode):
         return
     end_s = time.monotonic() + cfg.dataset.reset_time_s
     while time.monotonic() < end_s and not (events["exit_early"] or events["stop_recording"]):
+        interrupt.raise_if_requested()
         time.sleep(0.05)
     events["exit_early"] = False
 
