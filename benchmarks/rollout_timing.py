@@ -1,13 +1,15 @@
-"""Rollout loop timing per inference schedule: `wrench-act-rollout` on the twin (wall clock), three cameras.
+"""Rollout loop timing per inference schedule: `wrench-act-rollout` on the twin (wall clock), three cameras recorded.
 
-For each image size a small `wrench_act` policy is trained for 2 steps on 2 scripted demonstrations (timing does
-not depend on the weights), then one rollout episode runs per schedule: sync at 50 Hz (one action per inference),
+For each image size a `wrench_act` policy is trained for 2 steps on 2 scripted demonstrations (timing does not
+depend on the weights): `--policy three_camera` is the smoke config's (ACT defaults, three cameras), `main_job` the
+main job's (configs/train_wrench_act_cpu.json: small ACT, the wrist camera). Then `--runs` rollout episodes run
+per schedule: sync at 50 Hz (one action per inference),
 sync at 5 Hz (10 actions per inference, "chunked"), ACT temporal ensembling, and async. Reported per run: control
 deadline misses (and how many of them the loop slept on time and was woken late or preempted), stale steps,
 action age p50 / p99 and the re-inference rate.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/rollout_timing.py [--seconds 10] [--out results/rollout_timing/all.json]
-        [--size 96x128] [--schedule async] [-- more wrench-act-rollout arguments]
+        [--policy main_job] [--runs 3] [--size 96x128] [--schedule async] [-- more wrench-act-rollout arguments]
 """
 
 import argparse
@@ -39,11 +41,14 @@ def run(cmd: list[str], log: Path) -> None:
         raise RuntimeError(f"{cmd[0]} failed: {log.read_text()[-3000:]}")
 
 
-def policy_for(height: int, width: int, tmp: Path) -> Path:
+TRAIN_CONFIGS = {"three_camera": "train_wrench_act_cpu_smoke.json", "main_job": "train_wrench_act_cpu.json"}
+
+
+def policy_for(height: int, width: int, tmp: Path, policy: str) -> Path:
     data, train = tmp / f"data_{height}", tmp / f"train_{height}"
     run([str(BIN / "wrench-act-generate"), "--repo-id", "local/peg", "--root", str(data), "--num-episodes", "2",
          "--camera-height", str(height), "--camera-width", str(width)], tmp / f"generate_{height}.log")
-    run([str(BIN / "lerobot-train"), f"--config_path={ROOT / 'configs' / 'train_wrench_act_cpu_smoke.json'}",
+    run([str(BIN / "lerobot-train"), f"--config_path={ROOT / 'configs' / TRAIN_CONFIGS[policy]}",
          "--dataset.repo_id=local/peg", f"--dataset.root={data}", "--steps=2", "--save_freq=2", "--batch_size=2",
          f"--output_dir={train}"], tmp / f"train_{height}.log")
     return train / "checkpoints" / "last" / "pretrained_model"
@@ -66,20 +71,28 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--size", action="append", choices=[f"{h}x{w}" for h, w in SIZES], help="only these sizes")
     parser.add_argument("--schedule", action="append", choices=list(SCHEDULES), help="only these schedules")
+    parser.add_argument("--policy", choices=list(TRAIN_CONFIGS), default="three_camera")
+    parser.add_argument("--runs", type=int, default=1, help="episodes per schedule (each a separate rollout)")
     parser.add_argument("extra", nargs="*", help="more wrench-act-rollout arguments for every run (after --)")
     a = parser.parse_args()
-    results: dict = {"machine": f"{os.cpu_count()} CPUs", "episode_s": a.seconds}
+    results: dict = {
+        "machine": f"{os.cpu_count()} CPUs",
+        "episode_s": a.seconds,
+        "policy": a.policy,
+        "extra_arguments": a.extra,
+    }
     with tempfile.TemporaryDirectory() as tmp_dir:
         tmp = Path(tmp_dir)
         for height, width in SIZES:
             if a.size and f"{height}x{width}" not in a.size:
                 continue
-            policy = policy_for(height, width, tmp)
+            policy = policy_for(height, width, tmp, a.policy)
             for name, schedule in SCHEDULES.items():
                 if a.schedule and name not in a.schedule:
                     continue
                 args = [*schedule, *a.extra]
-                results[f"{height}x{width}_{name}"] = rollout(policy, height, width, args, a.seconds, tmp)
+                runs = [rollout(policy, height, width, args, a.seconds, tmp) for _ in range(a.runs)]
+                results[f"{height}x{width}_{name}"] = runs[0] if a.runs == 1 else runs
                 print(name, height, width, json.dumps(results[f"{height}x{width}_{name}"]), flush=True)
     text = json.dumps(results, indent=2)
     print(text)

@@ -149,7 +149,7 @@ def test_interrupted_generation_keeps_its_episodes_and_resumes_to_the_uninterrup
     saved_before = saved_attempts()
     proc.send_signal(signal.SIGINT)
     output, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 130, "the interruption ends the run with the shell's SIGINT status"
+    assert proc.returncode == 130, f"the interruption ends the run with the shell's SIGINT status: {output[-3000:]}"
     assert output.strip().splitlines()[-1] == "wrench-act-generate: interrupted", output[-2000:]
     kept = json.loads(progress.read_text())["attempts"]
     assert saved_before <= len(kept) < 3, "every episode saved before the interruption is kept, the rest are not"

@@ -78,6 +78,18 @@ def test_rollout_on_the_twin_records_a_dataset_of_the_policy_s_actions(checkpoin
     assert_rollout_dataset(tmp_path / "rollout", episodes=2, frames=sum(e["steps"] for e in episodes))
 
 
+def test_rollout_runs_the_checkpoint_on_the_onnxruntime_engine_at_50_hz_sync(checkpoint: Path, tmp_path: Path) -> None:
+    """`--engine.backend=onnxruntime`: the same LeRobot checkpoint, exported on load, re-inferred every period."""
+    timing = tmp_path / "timing.json"
+    proc = run_cli("wrench-act-rollout", *rollout_args(checkpoint, tmp_path / "rollout", timing, 1, 1.0),
+                   "--inference.mode=sync", "--inference.inference_hz=50", "--engine.backend=onnxruntime")
+    assert proc.returncode == 0, proc.stdout[-4000:]
+    assert "engine onnxruntime" in proc.stdout, proc.stdout[-4000:]
+    (episode,) = json.loads(timing.read_text())["episodes"]
+    assert episode["reinference_hz"] > 0.0, episode
+    assert_rollout_dataset(tmp_path / "rollout", episodes=1, frames=episode["steps"])
+
+
 def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoint: Path, tmp_path: Path) -> None:
     """The same command on `--robot.backend=ur_rtde`: the unmodified ur_rtde wheel, the driver process, the fake's
     cameras; at the end force mode is stopped on the controller."""

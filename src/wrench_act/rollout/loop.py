@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from wrench_act.rollout.interrupt import DeferredInterrupt
+from wrench_act.interrupt import DeferredInterrupt
 
 logger = logging.getLogger(__name__)
 

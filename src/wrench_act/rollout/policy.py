@@ -5,7 +5,8 @@ loop needs (on this 2-core VM, a policy thread beside the loop left it 40-80 % o
 
 Loading is LeRobot's (`get_policy_class(...).from_pretrained`, `make_pre_post_processors` with the checkpoint's
 saved normalization), and so is the observation preparation (`prepare_observation_for_inference`); the chunk
-comes from the policy's own `predict_action_chunk`, unnormalized by its postprocessor.
+comes from the policy's own `predict_action_chunk` (or the same forward run by another engine,
+`wrench_act.policies.wrench_act.inference_engine`), unnormalized by its postprocessor.
 """
 
 import logging
@@ -18,6 +19,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from wrench_act.policies.wrench_act.inference_engine import InferenceEngine, make_chunk_function
+
 logger = logging.getLogger(__name__)
 
 # The policy process's niceness (Linux CFS weight ~10x below the loop's at 0); raising it needs no privileges.
@@ -27,7 +30,15 @@ POLICY_NICENESS = 10
 class PolicyChunks:
     """`__call__(observation_frame) -> (chunk_size, action_dim)` numpy array of unnormalized actions."""
 
-    def __init__(self, policy_config, device: str, task: str, robot_type: str, torch_threads: int | None) -> None:
+    def __init__(
+        self,
+        policy_config,
+        device: str,
+        task: str,
+        robot_type: str,
+        torch_threads: int | None,
+        engine: InferenceEngine | None = None,
+    ) -> None:
         from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
         if torch_threads is not None:
@@ -44,6 +55,10 @@ class PolicyChunks:
         )
         self.task, self.robot_type = task, robot_type
         self.chunk_size = int(getattr(policy_config, "chunk_size", 1))
+        engine = engine or InferenceEngine()
+        if engine.backend != "eager" and self.device.type != "cpu":
+            raise ValueError(f"engine {engine.name} is a CPU engine; on {device} use the eager engine")
+        self.predict_chunk = make_chunk_function(self.policy, engine, torch_threads)
 
     def reset(self) -> None:
         self.policy.reset()
@@ -56,7 +71,7 @@ class PolicyChunks:
         with torch.inference_mode():
             batch = prepare_observation_for_inference(dict(observation), self.device, self.task, self.robot_type)
             batch = self.preprocessor(batch)
-            chunk = self.policy.predict_action_chunk(batch)
+            chunk = self.predict_chunk(batch)
             chunk = self.postprocessor(chunk)
         return chunk.squeeze(0).to("cpu").numpy()
 
@@ -75,13 +90,14 @@ class PolicyProcess:
         task: str,
         robot_type: str,
         torch_threads: int | None,
+        engine: InferenceEngine | None = None,
         start_timeout_s: float = 300.0,
     ) -> None:
         context = multiprocessing.get_context("spawn")  # fork would copy this process's threads' locks
         self._conn, child = context.Pipe()
         self._proc = context.Process(
             target=_serve,
-            args=(child, policy_config, device, task, robot_type, torch_threads),
+            args=(child, policy_config, device, task, robot_type, torch_threads, engine),
             name="wrench_act policy",
             daemon=True,
         )
@@ -125,12 +141,20 @@ class PolicyProcess:
         self._conn.close()
 
 
-def _serve(conn, policy_config, device: str, task: str, robot_type: str, torch_threads: int | None) -> None:
+def _serve(
+    conn,
+    policy_config,
+    device: str,
+    task: str,
+    robot_type: str,
+    torch_threads: int | None,
+    engine: InferenceEngine | None,
+) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the rollout's to handle; it then closes this process
     # Below the control loop's priority: when both want the same core, the 50 Hz step goes first.
     os.nice(POLICY_NICENESS)
     try:
-        chunks = PolicyChunks(policy_config, device, task, robot_type, torch_threads)
+        chunks = PolicyChunks(policy_config, device, task, robot_type, torch_threads, engine)
     except Exception as exc:  # noqa: BLE001 - sent to the rollout, which raises it
         conn.send((False, exc))
         return

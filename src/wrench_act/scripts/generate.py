@@ -18,6 +18,7 @@ from lerobot.configs.video import VALID_VIDEO_CODECS
 
 from wrench_act.features import OBJECT_LABELS_FEATURE, ORACLE_STATE_FEATURE, oracle_state_feature
 from wrench_act.ffmpeg_log import quiet_ffmpeg_info
+from wrench_act.interrupt import DeferredInterrupt
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.scripts.cli_args import (
     InputError,
@@ -163,9 +164,15 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
 
 
 def _run_episode(
-    robot: UR5eFollower, teleop: UR5eBilateralLeader | UR5eVRPose, dataset, cfg: GenerateConfig, seed: int
+    robot: UR5eFollower,
+    teleop: UR5eBilateralLeader | UR5eVRPose,
+    dataset,
+    cfg: GenerateConfig,
+    seed: int,
+    interrupt: DeferredInterrupt,
 ) -> dict:
-    """One attempt from a fresh scene; frames go to the dataset buffer. Returns the attempt's record."""
+    """One attempt from a fresh scene; frames go to the dataset buffer. Returns the attempt's record. A signal
+    deferred by `interrupt` raises `KeyboardInterrupt` before the next step."""
     from lerobot.utils.feature_utils import build_dataset_frame
 
     robot.reset_scene(seed)
@@ -176,6 +183,7 @@ def _run_episode(
     hold_steps = round(cfg.hold_after_success_s * cfg.fps)
     success_step = None
     for step in range(max_steps):
+        interrupt.raise_if_requested()
         obs = robot.get_observation()
         # Where the objects are when the observation is taken (m, base frame).
         objects = twin.task.oracle_state(twin.model, twin.data) if cfg.oracle_state or cfg.object_labels else None
@@ -240,25 +248,26 @@ def generate(cfg: GenerateConfig) -> Path:
         unit="ep",
         disable=not cfg.progress,
     )
-    try:
-        while dataset.num_episodes < cfg.num_episodes:
-            attempt = state["next_attempt"]
-            record = _run_episode(robot, teleop, dataset, cfg, cfg.seed + attempt)
-            sim_s += record["frames"] / cfg.fps
-            if record["success"] or cfg.keep_failures:
-                dataset.save_episode()
-                bar.update(1)
-            else:
-                dataset.clear_episode_buffer()
-            state["next_attempt"] = attempt + 1
-            state["attempts"].append(record)
-            progress_path.write_text(json.dumps(state, indent=1))
-            bar.set_postfix(real_time_x=f"{sim_s / (time.perf_counter() - t0):.1f}")
-    finally:
-        bar.close()
-        dataset.finalize()
-        robot.disconnect()
-        teleop.disconnect()
+    with DeferredInterrupt() as interrupt:  # SIGINT / SIGTERM stop the loop at a step, never inside add_frame
+        try:
+            while dataset.num_episodes < cfg.num_episodes:
+                attempt = state["next_attempt"]
+                record = _run_episode(robot, teleop, dataset, cfg, cfg.seed + attempt, interrupt)
+                sim_s += record["frames"] / cfg.fps
+                if record["success"] or cfg.keep_failures:
+                    dataset.save_episode()
+                    bar.update(1)
+                else:
+                    dataset.clear_episode_buffer()
+                state["next_attempt"] = attempt + 1
+                state["attempts"].append(record)
+                progress_path.write_text(json.dumps(state, indent=1))
+                bar.set_postfix(real_time_x=f"{sim_s / (time.perf_counter() - t0):.1f}")
+        finally:
+            bar.close()
+            dataset.finalize()
+            robot.disconnect()
+            teleop.disconnect()
     if cfg.push_to_hub:
         try:
             dataset.push_to_hub(private=cfg.private)

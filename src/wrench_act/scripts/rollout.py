@@ -32,7 +32,8 @@ from lerobot.configs.dataset import DatasetRecordConfig
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.robots import RobotConfig
 
-from wrench_act.rollout.interrupt import DeferredInterrupt
+from wrench_act.interrupt import DeferredInterrupt
+from wrench_act.policies.wrench_act.inference_engine import InferenceEngine
 from wrench_act.rollout.schedule import InferenceSchedule
 from wrench_act.scripts.cli_args import DEBUG_ENV, INTERRUPTED, USAGE_ERROR
 
@@ -57,6 +58,8 @@ class RolloutConfig:
     # Torch intra-op threads for inference; 1 leaves the other core to the 50 Hz loop on a 2-core machine. None:
     # torch's default.
     torch_threads: int | None = 1
+    # Which engine runs the network (eager, compile, onnxruntime; channels_last, int8_linear, bf16), set on load.
+    engine: InferenceEngine = field(default_factory=InferenceEngine)
     # Infer in a process of its own (no GIL shared with the 50 Hz loop); false: in this process (a debugger).
     policy_process: bool = True
     play_sounds: bool = False
@@ -119,7 +122,11 @@ def rollout(cfg: RolloutConfig):
     # Policy first: a bad --policy.path fails before the robot moves.
     robot = make_robot_from_config(cfg.robot)
     predictor_type = PolicyProcess if cfg.policy_process else PolicyChunks
-    predictor = predictor_type(cfg.policy, cfg.device, cfg.dataset.single_task, robot.name, cfg.torch_threads)
+    load_start_s = time.monotonic()
+    predictor = predictor_type(
+        cfg.policy, cfg.device, cfg.dataset.single_task, robot.name, cfg.torch_threads, cfg.engine
+    )
+    logger.info("policy ready in %.1f s, engine %s", time.monotonic() - load_start_s, cfg.engine.name)
     use_video = cfg.dataset.video
     n_cameras = sum(isinstance(shape, tuple) for shape in robot.observation_features.values())  # (h, w, 3) each
     features = {

@@ -2,8 +2,9 @@
 
 A terminal's Ctrl-C reaches every process of the group at once. The workers ignore it; the parent, on its
 `KeyboardInterrupt`, cancels what has not started and sends each worker one SIGTERM, which a worker busy with a
-task turns into a `KeyboardInterrupt` inside it: the task's own clean-up runs (a generator finalises the episodes it
-saved) undisturbed by a second signal. The parent re-raises once every worker has exited.
+task turns into a `KeyboardInterrupt` inside it (a generator defers it to its next step, `wrench_act.interrupt`):
+the task's own clean-up runs (a generator finalises the episodes it saved). The parent re-raises once every worker
+has exited.
 """
 
 import multiprocessing

@@ -1,4 +1,4 @@
-"""Ctrl-C during a rollout takes effect at the control loop's step boundary (`wrench_act.rollout.interrupt`)."""
+"""Ctrl-C during a recording loop takes effect at the loop's step boundary (`wrench_act.interrupt`)."""
 
 import os
 import signal
@@ -6,7 +6,15 @@ import time
 
 import pytest
 
-from wrench_act.rollout.interrupt import DeferredInterrupt
+from wrench_act.interrupt import DeferredInterrupt
+
+
+@pytest.fixture(autouse=True)
+def python_s_ctrl_c():
+    """Python's own SIGINT handler, as in a terminal: CI may run the suite as a background job, SIGINT ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 def _ctrl_c() -> None:
@@ -34,6 +42,15 @@ def test_a_deferred_ctrl_c_raises_where_the_loop_checks_and_the_old_handler_come
             steps_after_ctrl_c += 1
     assert steps_after_ctrl_c == 1
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_an_ignored_ctrl_c_stays_ignored() -> None:
+    """A command started with SIGINT ignored (nohup, a background job) is not made interruptible by the loop."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with DeferredInterrupt(signals=(signal.SIGINT,)) as interrupt:
+        _ctrl_c()
+        assert not interrupt.requested
+    assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
 
 
 def test_a_ctrl_c_during_the_clean_up_still_ends_as_interrupted() -> None:
