@@ -23,6 +23,7 @@ LAYER = {
     "package_files": 0,
     "ffmpeg_log": 0,
     "inference_rate": 0,
+    "interrupt": 0,
     # the arm interface, the safety layer, the force-mode and impedance laws
     "safety": 1,
     "arm": 1,

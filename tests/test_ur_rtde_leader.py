@@ -435,8 +435,11 @@ def test_a_follower_pose_jump_is_re_aligned_slowly_with_zero_wrench_meanwhile(pa
     once: the leader re-aligns at the approach speed, the actions meanwhile are zero wrench, and
     mirroring with the handle's push resumes once it is back on the follower."""
     teleop, robot = pair
+    start_x = teleop.arm.read_follower_state().tcp_pose[0]
     dashboard(LEADER, "fake push 5 0 0 0 0 0")
-    teleoperate(teleop, robot, 0.8)
+    push_until_s = time.monotonic() + 4.0  # about 0.8 s on an idle machine; slower when the VM's CPU is stolen
+    while teleop.arm.read_follower_state().tcp_pose[0] - start_x < 0.045 and time.monotonic() < push_until_s:
+        teleoperate(teleop, robot, 0.1)
     dashboard(LEADER, "fake push 0 0 0 0 0 0")
     teleoperate(teleop, robot, 0.3)
     pushed_x = teleop.arm.read_follower_state().tcp_pose[0]
