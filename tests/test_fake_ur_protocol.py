@@ -247,9 +247,12 @@ class RawRTDE:
         return chr(kind), self._exact(size - 3)
 
     def request(self, kind: str, payload: bytes = b"") -> bytes:
-        """Send one message; the payload of the controller's reply, which must be of the same type."""
+        """Send one message; the payload of the controller's reply, which must be of the same type. Data packages
+        ('U') already in flight while streaming (a pause request races the 500 Hz stream) are skipped."""
         self.send(kind, payload)
         reply_kind, reply = self.recv()
+        while reply_kind == "U" and kind != "U":
+            reply_kind, reply = self.recv()
         assert reply_kind == kind, f"asked {kind!r}, the controller answered {reply_kind!r} {reply!r}"
         return reply
 

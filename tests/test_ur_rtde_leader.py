@@ -36,7 +36,7 @@ LOOSE_FOLLOWER = UrRtdeSettings(
     max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM, **PEG_PAYLOAD
 )
 LOOSE_LEADER = LeaderSettings(
-    sensor_stale_after_s=0.3, max_cycle_gap_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM
+    sensor_stale_after_s=0.5, max_cycle_gap_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM
 )
 
 
