@@ -39,7 +39,7 @@ ChunkFunction = Callable[[dict[str, torch.Tensor]], torch.Tensor]
 
 @dataclass
 class InferenceEngine:
-    """Which engine runs the network (see the module docstring); `threads` None: the caller's torch setting."""
+    """Which engine runs the network (see the module docstring); the caller gives the thread count."""
 
     backend: EngineBackend = "eager"
     channels_last: bool = False
