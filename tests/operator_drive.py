@@ -13,7 +13,7 @@ def drive_bilateral(
     task: str,
     seed: int,
     steps: int,
-    params: dict[str, float] | None = None,
+    params: dict[str, object] | None = None,
     edit_goal: Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]] | None = None,
 ) -> UR5eFollower:
     """Run up to `steps` 20 ms steps (stopping at success); returns the connected follower for inspection."""
@@ -29,7 +29,9 @@ def drive_bilateral(
     for _ in range(steps):
         s = robot.arm.read_state()
         goal = twin.goal() if edit_goal is None else edit_goal(twin.goal())
-        wrench, gripper = operator.act(OperatorInput(twin.time_s, s.tcp_pose, s.tcp_twist, s.tcp_wrench, goal))
+        wrench, gripper = operator.act(
+            OperatorInput(twin.time_s, s.tcp_pose, s.tcp_twist, s.tcp_wrench, s.gripper_pos, goal)
+        )
         robot.arm.command_wrench(wrench, gripper)
         if twin.is_success():
             break

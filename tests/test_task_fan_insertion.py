@@ -8,12 +8,14 @@ from wrench_act.robots.ur5e_follower import UR5eFollower
 
 
 def _mount(aim_offset_x_m: float, seed: int = 2) -> UR5eFollower:
-    """The bilateral strategy, aiming the part `aim_offset_x_m` across the rib from its true place."""
+    """The bilateral strategy, aiming the part `aim_offset_x_m` across the rib from its true place, with neither
+    the person's aim error nor their search on the rib (the scene's contact, not the strategy, is tested)."""
 
     def misaim(goal: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         return {**goal, "place": goal["place"] + np.array([aim_offset_x_m, 0.0, 0.0])}
 
-    return drive_bilateral("fan_insertion", seed, 900, edit_goal=misaim)
+    exact = {"aim_noise_m": 0.0, "entry_search": None}
+    return drive_bilateral("fan_insertion", seed, 900, exact, edit_goal=misaim)
 
 
 def test_aligned_part_slides_over_the_rib_and_is_mounted() -> None:

@@ -7,7 +7,7 @@ from wrench_act.robots.ur5e_follower import UR5eFollower
 
 
 def _run_bilateral(press_force_n: float, seed: int = 1, steps: int = 900) -> UR5eFollower:
-    return drive_bilateral("fuse_clipping", seed, steps, {"press_force_n": press_force_n})
+    return drive_bilateral("fuse_clipping", seed, steps, {"press_force_n": press_force_n, "aim_noise_m": 0.0})
 
 
 def test_a_firm_push_snaps_the_clip_and_the_released_fuse_counts() -> None:

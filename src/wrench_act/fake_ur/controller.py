@@ -295,6 +295,7 @@ class FakeURController:
                 "tcp_pose": twin.tcp_pose().tolist(),
                 "tcp_twist": twin.tcp_twist().tolist(),
                 "tcp_wrench": twin.measured_wrench.tolist(),
+                "gripper_pos": twin.gripper_pos(),
                 "goal": {k: np.asarray(v).tolist() for k, v in twin.goal().items()},
                 "success": bool(twin.is_success()),
                 "force_mode": self.motion.mode == "force",

@@ -165,6 +165,7 @@ class ScriptedPerson:
             tcp_pose=np.asarray(state["tcp_pose"]),
             tcp_twist=np.asarray(state["tcp_twist"]),
             tcp_wrench=np.asarray(state["tcp_wrench"]),
+            gripper_pos=float(state["gripper_pos"]),
             goal=goal,
         )
         hand_wrench, gripper = self.operator.act(obs)

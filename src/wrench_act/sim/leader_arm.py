@@ -80,6 +80,7 @@ class TwinLeaderArm:
             tcp_pose=self._pose,
             tcp_twist=self._twist,
             tcp_wrench=state.tcp_wrench,
+            gripper_pos=state.gripper_pos,
             goal=twin.goal(),
         )
         hand_wrench, gripper = self.operator.act(obs)

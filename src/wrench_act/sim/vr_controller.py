@@ -33,7 +33,9 @@ class TwinVRController:
             self._episode = twin.episode_index
             self.operator.new_episode(twin.scene_seed)
         state = follower.read_state()
-        obs = OperatorInput(twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench, twin.goal())
+        obs = OperatorInput(
+            twin.time_s, state.tcp_pose, state.tcp_twist, state.tcp_wrench, state.gripper_pos, twin.goal()
+        )
         return self.operator.act(obs)
 
     def disconnect(self) -> None:

@@ -16,6 +16,7 @@ class OperatorInput:
     tcp_pose: np.ndarray  # (6,) follower TCP pose, mirrored on the leader
     tcp_twist: np.ndarray  # (6,)
     tcp_wrench: np.ndarray  # (6,) measured at the follower, felt through the mirrored motion
+    gripper_pos: float  # the follower's finger closure as the person sees it, 0 open .. 1 closed
     goal: dict[str, np.ndarray]  # what the person sees in the scene; "tool_rotation" (3, 3) aligns tool and part
 
 

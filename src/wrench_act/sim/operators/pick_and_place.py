@@ -1,9 +1,18 @@
 """Scripted people picking a part and placing it with force: fuse clipping and fan insertion, both styles.
 
-Phases: open above the part; lower until the gripper housing touches the part top; close; lift; carry the part
-over its place (aiming with the part's own position in the hand); lower onto the entry (the clip plate, the
-rib's top); push (bilateral: a deliberate force; VR: aim below, which the 500 N/m impedance turns into force)
-until the task is done (clip snapped, prongs seated); open; retreat.
+What the person knows is what a camera policy can know: the part's and the place's positions judged from the
+image, each with an error at the scale of one wrist-camera pixel at 96 x 128 (as for the peg), the part as held
+in the hand, the finger closure, and the felt wrench and the arm's pose. Every decision is a rule on those, never
+on a timer, so that a policy seeing the same can predict the next action:
+
+- open above the part, then lower until the gripper housing touches the part top;
+- close; lift once the fingers have closed on the part;
+- carry the part over the aim point of its place, then lower onto the entry (the clip plate, the rib's top);
+- on the entry: press (bilateral: a push that grows a step beyond what is felt, up to a cap; VR: aim below,
+  which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated). Where
+  the fit is finer than the aim (the fan's 0.5 mm a side), first slide back and forth across the fit on the
+  entry until the part drops in (`search.py`'s raster, along the fit's axis);
+- open; retreat once the fingers are open.
 """
 
 from dataclasses import dataclass
@@ -11,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
+from wrench_act.sim.operators.search import RasterSearchParams, raster_search_velocity
 from wrench_act.spatial import matrix_to_rotvec, unwrap_rotvec
 
 PALM_ABOVE_TCP_M = 0.075  # the gripper housing's lower face, above the tcp site
@@ -18,19 +28,32 @@ PALM_ABOVE_TCP_M = 0.075  # the gripper housing's lower face, above the tcp site
 
 @dataclass
 class PickPlaceParams:
+    """The person's hand and eyes (m, N, N/m, Ns/m, s; closure 0 open .. 1 closed)."""
+
     carry_height_m: float = 0.13  # tcp height while carrying
-    align_tolerance_m: float = 0.0015  # part-to-place horizontal error before lowering
+    align_tolerance_m: float = 0.0015  # part-to-aim horizontal error before lowering
     hand_stiffness_n_m: float = 250.0
     hand_damping_ns_m: float = 15.0
     max_hand_force_n: float = 30.0
     wrist_stiffness_nm_rad: float = 6.0
     wrist_damping_nms_rad: float = 0.3
     touch_force_n: float = 3.0
-    press_force_n: float = 25.0
+    press_force_n: float = 25.0  # the press's cap
+    press_step_n: float = 1.0  # each control period the press grows this much beyond the felt push
     vr_press_depth_m: float = 0.05
     vr_max_step_m: float = 0.012  # how far the controller leads the tcp per 20 ms (~6 N of impedance pull)
-    close_time_s: float = 0.6
-    release_time_s: float = 0.5
+    vr_slide_lead_m: float = 0.008  # how far the controller leads the tcp along a slide (~4 N of impedance pull)
+    grasp_closure: float = 0.6  # finger closure at which the fingers hold the part (both parts settle at 0.67)
+    open_closure: float = 0.1  # finger closure below which the fingers stand clear of the part
+    # How well the person judges a position from what they see (m, per axis, one sigma): one 96 x 128 wrist-camera
+    # pixel spans 1.6 mm at the hover height.
+    aim_noise_m: float = 0.001
+    # A slide across the fit on the entry, for a fit finer than the aim; None: the entry takes the aim's error.
+    entry_search: RasterSearchParams | None = None
+    entry_search_axis: int = 0  # the base-frame axis across the fit (0 = x)
+    entry_drop_m: float = 0.002  # part bottom this far below the entry: it has dropped into the fit
+    slide_push_n: float = 3.0  # push along the slide: past sliding friction (0.8 x the 3 N touch), with a margin
+    slide_tracking_ns_m: float = 100.0  # force per m/s of sliding-velocity error
 
 
 class _PickPlacePhases:
@@ -45,59 +68,75 @@ class _PickPlacePhases:
         return PickPlaceParams()
 
     def reset(self) -> None:
-        self.phase, self._since = "approach", 0.0
-
-    def _go(self, phase: str, time_s: float) -> None:
-        self.phase, self._since = phase, time_s
+        self.phase = "approach"
+        self._part_aim: np.ndarray | None = None
+        self._place_aim: np.ndarray | None = None
+        self.slide_velocity = np.zeros(2)  # desired sliding velocity (m/s, base frame xy) while searching
 
     def plan(self, obs: OperatorInput) -> tuple[np.ndarray, float, str]:
-        """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'press' | 'hold')."""
+        """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'hold')."""
         p, g = self.params, obs.goal
-        tcp, t = obs.tcp_pose[:3], obs.time_s
+        if self._part_aim is None:
+            self._part_aim = self.rng.normal(0.0, p.aim_noise_m, size=2)
+            self._place_aim = self.rng.normal(0.0, p.aim_noise_m, size=2)
+        tcp = obs.tcp_pose[:3]
         slow = np.linalg.norm(obs.tcp_twist[:3]) < 0.01
         contact = obs.tcp_wrench[2] < -2.0
         top, bottom = g["part_top"], g["part_bottom"]
         hand_offset = tcp - bottom  # the part's bottom as held in the hand
         if self.phase == "approach":
             # Fingertips clear of the part top before the open fingers come down around it.
-            target = np.array([top[0], top[1], top[2] + 0.02])
+            target = np.array([*(top[:2] + self._part_aim), top[2] + 0.02])
             if np.linalg.norm(target - tcp) < 0.002 and slow:
-                self._go("descend", t)
+                self.phase = "descend"
             return target, 0.0, "spring"
         if self.phase == "descend":
-            target = np.array([top[0], top[1], top[2] - PALM_ABOVE_TCP_M])
+            target = np.array([*(top[:2] + self._part_aim), top[2] - PALM_ABOVE_TCP_M])
             if contact and tcp[2] < target[2] + 0.005:
-                self._go("grasp", t)
+                self.phase = "grasp"
             return target, 0.0, "touch"
         if self.phase == "grasp":
-            if t - self._since > p.close_time_s:
-                self._go("lift", t)
+            if obs.gripper_pos >= p.grasp_closure:
+                self.phase = "lift"
             return tcp.copy(), 1.0, "hold"
         if self.phase == "lift":
             target = np.array([tcp[0], tcp[1], p.carry_height_m])
             if tcp[2] > p.carry_height_m - 0.01:
-                self._go("transfer", t)
+                self.phase = "transfer"
             return target, 1.0, "spring"
-        place, entry = g["place"], g["entry"]
+        aim = g["place"][:2] + self._place_aim
+        entry_z = g["entry"][2]
+        over_aim = np.concatenate([aim + hand_offset[:2], [entry_z + hand_offset[2]]])
         if self.phase == "transfer":
-            target = np.array([place[0] + hand_offset[0], place[1] + hand_offset[1], p.carry_height_m])
-            if np.linalg.norm(place[:2] - bottom[:2]) < p.align_tolerance_m and slow:
-                self._go("lower", t)
+            target = np.array([*(aim + hand_offset[:2]), p.carry_height_m])
+            if np.linalg.norm(aim - bottom[:2]) < p.align_tolerance_m and slow:
+                self.phase = "lower"
             return target, 1.0, "spring"
+        dropped = bottom[2] < entry_z - p.entry_drop_m
         if self.phase == "lower":
-            target = np.concatenate([place[:2] + hand_offset[:2], [entry[2] + hand_offset[2]]])
             if bool(g["done"]):  # well aligned, it went home without a push
-                self._go("release", t)
-            elif contact and bottom[2] < entry[2] + 0.003:
-                self._go("press", t)
-            return target, 1.0, "touch"
+                self.phase = "release"
+            elif contact and bottom[2] < entry_z + 0.003:
+                self.phase = "search" if p.entry_search is not None and not dropped else "press"
+            return over_aim, 1.0, "touch"
+        if self.phase == "search":
+            if dropped:
+                self.phase = "press"
+            axis = p.entry_search_axis
+            offset = np.zeros(2)
+            offset[0] = bottom[axis] - aim[axis]
+            velocity = np.array([obs.tcp_twist[axis], 0.0])
+            slide = np.zeros(2)
+            slide[axis] = raster_search_velocity(offset, velocity, p.entry_search)[0]
+            self.slide_velocity = slide
+            return over_aim, 1.0, "slide"
         if self.phase == "press":
             if bool(g["done"]):
-                self._go("release", t)
-            return np.concatenate([place[:2] + hand_offset[:2], [entry[2] + hand_offset[2]]]), 1.0, "press"
+                self.phase = "release"
+            return over_aim, 1.0, "press"
         if self.phase == "release":
-            if t - self._since > p.release_time_s:
-                self._go("retreat", t)
+            if obs.gripper_pos < p.open_closure:
+                self.phase = "retreat"
             return tcp.copy(), 0.0, "hold"
         return np.array([tcp[0], tcp[1], p.carry_height_m]), 0.0, "spring"
 
@@ -108,12 +147,19 @@ class _BilateralPickPlace(_PickPlacePhases, ScriptedOperator):
         target, gripper, mode = self.plan(obs)
         velocity = obs.tcp_twist[:3]
         force = p.hand_stiffness_n_m * (target - obs.tcp_pose[:3]) - p.hand_damping_ns_m * velocity
-        if mode == "touch":
+        if mode in ("touch", "slide"):
             force[2] = -p.touch_force_n
         elif mode == "press":
-            force[2] = -p.press_force_n
+            felt_push = max(-float(obs.tcp_wrench[2]), p.touch_force_n)  # the part on its entry pushes back
+            force[2] = -min(felt_push + p.press_step_n, p.press_force_n)
         elif mode == "hold":
             force = -p.hand_damping_ns_m * velocity
+        if mode == "slide":  # along the search: just past sliding friction, tracking the sliding speed
+            direction = self.slide_velocity / max(float(np.linalg.norm(self.slide_velocity)), 1e-9)
+            axis = p.entry_search_axis
+            force[axis] = p.slide_push_n * direction[axis] + p.slide_tracking_ns_m * (
+                self.slide_velocity[axis] - velocity[axis]
+            )
         norm = float(np.linalg.norm(force))
         if norm > p.max_hand_force_n:
             force *= p.max_hand_force_n / norm
@@ -131,7 +177,10 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
         if mode in ("spring", "touch") and norm > p.vr_max_step_m:
             # A hand moves the controller continuously.
             target = tcp + step * p.vr_max_step_m / norm
-        if mode == "touch":
+        if mode == "slide":
+            axis = p.entry_search_axis
+            target[axis] = tcp[axis] + np.sign(self.slide_velocity[axis]) * p.vr_slide_lead_m
+        if mode in ("touch", "slide"):
             target[2] -= 0.006  # a few N into the contact
         elif mode == "press":
             target[2] -= p.vr_press_depth_m
@@ -140,7 +189,7 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
 
 
 class FuseClippingOperator(_BilateralPickPlace):
-    """Bilateral: a deliberate 25 N push snaps the 15 N clip."""
+    """Bilateral: a push growing to 25 N snaps the 15 N clip."""
 
 
 class FuseClippingVROperator(_VRPickPlace):
@@ -148,8 +197,11 @@ class FuseClippingVROperator(_VRPickPlace):
 
 
 def _fan_params() -> PickPlaceParams:
-    # The slot leaves 0.5 mm a side: align finely, then push gently (the prongs only have to slide).
-    return PickPlaceParams(align_tolerance_m=0.0003, press_force_n=6.0, vr_press_depth_m=0.012)
+    # The slot leaves 0.5 mm a side along x, finer than the aim: slide across the rib until the prongs drop, then
+    # push gently (the prongs only have to slide).
+    return PickPlaceParams(
+        press_force_n=6.0, vr_press_depth_m=0.012, entry_search=RasterSearchParams(speed_m_s=(0.004, 0.0))
+    )
 
 
 class FanInsertionOperator(_BilateralPickPlace):

@@ -1,0 +1,106 @@
+"""The scripted pick-and-place people decide from what a camera policy observes: no timers, a push that grows
+from what is felt, and a slide across a fit finer than their aim."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from tests.operator_drive import drive_bilateral
+from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.operators import make_operator
+from wrench_act.sim.operators.base import OperatorInput
+from wrench_act.sim.operators.pick_and_place import FuseClippingOperator
+
+
+def _input(phase_goal: dict[str, np.ndarray], fz_felt_n: float = 0.0, gripper_pos: float = 0.0) -> OperatorInput:
+    wrench = np.zeros(6)
+    wrench[2] = fz_felt_n
+    return OperatorInput(
+        time_s=1.0,
+        tcp_pose=np.array([0.45, 0.12, 0.1, np.pi, 0.0, 0.0]),
+        tcp_twist=np.zeros(6),
+        tcp_wrench=wrench,
+        gripper_pos=gripper_pos,
+        goal=phase_goal,
+    )
+
+
+@pytest.fixture
+def goal() -> dict[str, np.ndarray]:
+    return {
+        "tool_rotation": np.diag([1.0, -1.0, -1.0]),
+        "part_top": np.array([0.45, 0.12, 0.09]),
+        "part_bottom": np.array([0.45, 0.12, 0.027]),
+        "place": np.array([0.45, 0.12, 0.02]),
+        "entry": np.array([0.45, 0.12, 0.026]),
+        "done": np.array(False),
+    }
+
+
+def test_the_press_grows_one_step_beyond_the_felt_push_up_to_its_cap(goal) -> None:
+    operator = FuseClippingOperator(seed=0)
+    operator.phase = "press"
+    p = operator.params
+    pushes = []
+    for felt_n in (0.0, 5.0, 10.0, 40.0):
+        wrench, _ = operator.act(_input(goal, fz_felt_n=-felt_n, gripper_pos=0.67))
+        pushes.append(-wrench[2])
+    expected = [p.touch_force_n + p.press_step_n, 5.0 + p.press_step_n, 10.0 + p.press_step_n, p.press_force_n]
+    assert pushes == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_lift_waits_for_the_fingers_to_close_on_the_part_not_for_a_clock(goal) -> None:
+    operator = FuseClippingOperator(seed=0)
+    operator.phase = "grasp"
+    late = _input(goal, gripper_pos=0.3)
+    late.time_s = 100.0
+    operator.act(late)
+    assert operator.phase == "grasp"
+    operator.act(_input(goal, gripper_pos=0.67))
+    assert operator.phase == "lift"
+
+
+@pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])
+def test_no_decision_reads_the_episode_clock(task: str) -> None:
+    """Along a whole scripted episode, the same observation at another time gives the same action."""
+    robot = UR5eFollower(
+        UR5eFollowerConfig(task=task, seed=3, camera_height=16, camera_width=16, twin_id=f"clock-{task}")
+    )
+    robot.connect()
+    robot.cameras = {}
+    operator = make_operator(task, seed=3)
+    operator.new_episode(3)
+    twin = robot.arm.twin
+    phases = set()
+    try:
+        for _ in range(900):
+            s = robot.arm.read_state()
+            obs = OperatorInput(twin.time_s, s.tcp_pose, s.tcp_twist, s.tcp_wrench, s.gripper_pos, twin.goal())
+            twin_of_operator = copy.deepcopy(operator)
+            wrench, gripper = operator.act(obs)
+            shifted = copy.copy(obs)
+            shifted.time_s = obs.time_s + 37.0
+            assert twin_of_operator.act(shifted) == (pytest.approx(wrench), gripper)
+            assert twin_of_operator.phase == operator.phase  # and the same decision for the next step
+            phases.add(operator.phase)
+            robot.arm.command_wrench(wrench, gripper)
+            if twin.is_success():
+                break
+        assert twin.is_success()
+    finally:
+        robot.disconnect()
+    assert {"grasp", "lift", "transfer", "lower", "release"} <= phases
+
+
+def test_the_fan_person_slides_across_the_rib_until_the_prongs_drop_and_mounts_it() -> None:
+    """Aimed 2 mm across the 0.5 mm a side fit, the prongs land on the rib's edge; the slide finds the slot."""
+
+    def misaim(goal: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {**goal, "place": goal["place"] + np.array([0.002, 0.0, 0.0])}
+
+    robot = drive_bilateral("fan_insertion", 2, 900, {"aim_noise_m": 0.0}, edit_goal=misaim)
+    try:
+        assert robot.arm.twin.is_success()
+    finally:
+        robot.disconnect()
