@@ -44,6 +44,21 @@ def test_the_follower_takes_the_newest_wrench_the_leader_sent(receiver) -> None:
     assert receiver.newest() is None, "a datagram is taken once"
 
 
+def test_a_released_enabling_input_targets_zero_whatever_wrench_the_datagram_carries(receiver) -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.sendto(encode(7, False, np.array([5.0, 0.0, -10.0, 0.0, 0.0, 0.2])), (STREAM.host, STREAM.port))
+    sample = _drain(receiver)
+    assert sample is not None and not sample.enabled
+    np.testing.assert_array_equal(sample.target, np.zeros(6))
+    sender = LeaderStreamSender(STREAM)
+    try:
+        sender.send(np.array([5.0, 0.0, -10.0, 0.0, 0.0, 0.2]), enabled=True)
+        sample = _drain(receiver)
+    finally:
+        sender.close()
+    np.testing.assert_array_equal(sample.target, [5.0, 0.0, -10.0, 0.0, 0.0, 0.2])
+
+
 @pytest.mark.parametrize(
     "datagram",
     [

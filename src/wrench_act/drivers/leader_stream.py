@@ -7,8 +7,9 @@ at the TCP, N, Nm) in one UDP datagram to the follower's driver process on the P
 500 Hz loop holds the newest one as its target, through the same command loop and safety layer as any target.
 The record loop only records: the action is the mean of the wrenches the leader streamed over its period.
 
-A datagram is 64 bytes: magic, version, flags (bit 0: the enabling input is held), a sequence number and the
-wrench as six little-endian doubles. Anything else arriving on the port is counted and dropped.
+A datagram is 64 bytes: magic, version, flags (bit 0: the enabling input is held; clear, the follower targets zero
+wrench whatever the datagram carries), a sequence number and the wrench as six little-endian doubles. Anything
+else arriving on the port is counted and dropped.
 """
 
 import logging
@@ -39,6 +40,12 @@ class StreamedWrench:
     seq: int
     enabled: bool
     wrench: np.ndarray
+
+    @property
+    def target(self) -> np.ndarray:
+        """The follower's wrench target (6,): the streamed wrench while the enabling input is held, zero (the
+        follower damps to rest) while it is released, whatever the datagram carries."""
+        return self.wrench if self.enabled else np.zeros(6)
 
 
 def encode(seq: int, enabled: bool, wrench: np.ndarray) -> bytes:

@@ -305,7 +305,7 @@ class UrRtdeFollowerArm:
             return ControllerFault(Fault.CONTACT_FORCE, str(exc))
         with self._lock:
             if self._stream is not None and (streamed := self._stream.newest()) is not None:
-                self.loop.set_target(streamed.wrench, start_s)
+                self.loop.set_target(streamed.target, start_s)
                 self._stream_received_s = start_s
             pos, rot = state.tcp_pose[:3], rotvec_to_matrix(state.tcp_pose[3:])
             wrench = self.loop.tick(start_s, pos, rot, state.tcp_twist)
