@@ -27,6 +27,7 @@ LAYER = {
     # the arm interface, the safety layer, the force-mode and impedance laws
     "safety": 1,
     "arm": 1,
+    "study": 1,  # the study's statistics, verdicts and report, on the foundations only
     "control": 2,
     "observation": 2,
     "conversion": 3,
