@@ -10,7 +10,11 @@ from tests.cli import run_cli
 
 pytestmark = pytest.mark.slow
 SMALL = [
-    "--episodes=2", "--pretrain-steps=2", "--camera-height=32", "--camera-width=48", "--batch-size=2",
+    "--episodes=2",
+    "--pretrain-steps=2",
+    "--camera-height=32",
+    "--camera-width=48",
+    "--batch-size=2",
     "--eval-episodes=1",
 ]
 
@@ -56,6 +60,32 @@ def test_demo_trains_evaluates_and_reports_and_never_reuses_a_policy_of_other_st
     again = run_cli("wrench-act-demo", f"--output-dir={out}", "--train-steps=3", *SMALL)
     assert again.returncode != 0
     assert "holds a policy trained for 2 steps, not the 3 asked for" in again.stdout
+
+
+def test_the_other_action_space_trains_on_the_impedance_models_conversion_of_the_same_demonstrations(
+    tmp_path: Path,
+) -> None:
+    """BP: bilateral demonstrations, pose actions. The policy trains on the demonstrations converted through the
+    impedance model and is evaluated with pose actions; the result names it and where its data came from."""
+    from wrench_act.features import POSE_ACTION_NAMES
+
+    out = tmp_path / "bp"
+    proc = run_cli("wrench-act-demo", f"--output-dir={out}", "--train-steps=2", "--action-space=pose", *SMALL)
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert "converting the demonstrations to pose actions" in proc.stdout
+    result = json.loads((out / "result.json").read_text())
+    assert (result["policy"], result["policy_style"], result["action_space"]) == ("BP", "bilateral", "pose")
+    assert result["converted_from"] == {
+        "repo_id": "local/peg_insertion_bilateral_wrench", "root": str(out / "dataset"), "episodes": 2
+    }  # fmt: skip
+    train_cfg = json.loads(
+        (out / "train" / "checkpoints" / "last" / "pretrained_model" / "train_config.json").read_text()
+    )
+    assert train_cfg["dataset"]["root"] == str(out / "dataset_pose")
+    assert train_cfg["policy"]["action_names"] == list(POSE_ACTION_NAMES)
+    info = json.loads((out / "dataset_pose" / "meta" / "info.json").read_text())
+    assert info["features"]["action"]["names"] == list(POSE_ACTION_NAMES) and info["total_episodes"] == 2
+    assert len((out / "eval" / "episodes.jsonl").read_text().splitlines()) == 1
 
 
 def _tiny_recipes(path: Path) -> Path:

@@ -42,7 +42,7 @@ def _paper_cells() -> list[CellResult]:
     ]
     hz = paper["inference_hz_ablation"]
     for rate, pct in hz["success_pct"].items():
-        if float(rate) != hz["nominal_hz"]:
+        if True:
             cells.append(
                 _cell(hz["task"], "BW", round(pct * hz["rollouts"][rate] / 100), hz["rollouts"][rate], float(rate))
             )

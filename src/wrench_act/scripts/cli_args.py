@@ -202,9 +202,11 @@ def existing_file(path: Path | None) -> None:
         raise ValueError(f"{path} is not a file")
 
 
-def output_dir(marker: str | None) -> Check:
+def output_dir(marker: str | tuple[str, ...] | None) -> Check:
     """An output folder: absent, empty, or (when `marker` is given) holding this command's own earlier output,
-    recognised by the file or folder `marker` inside it, which the command then resumes. It must be creatable."""
+    recognised by the file or folder `marker` (or any of several) inside it, which the command then resumes. It
+    must be creatable."""
+    markers = (marker,) if isinstance(marker, str) else marker or ()
 
     def check(path: Path | None) -> None:
         if path is None:
@@ -212,8 +214,8 @@ def output_dir(marker: str | None) -> Check:
         if path.exists():
             if not path.is_dir():
                 raise ValueError(f"{path} is a file, not a folder")
-            if any(path.iterdir()) and (marker is None or not (path / marker).exists()):
-                what = f" (no {marker} from an earlier run to resume)" if marker else ""
+            if any(path.iterdir()) and not any((path / m).exists() for m in markers):
+                what = f" (no {' or '.join(markers)} from an earlier run to resume)" if markers else ""
                 raise ValueError(f"{path} holds something else{what}; give an empty or new folder")
         _check_creatable(path)
 

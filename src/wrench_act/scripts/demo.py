@@ -3,7 +3,9 @@
 Every stage's settings come from the task's learning recipe (`configs/learning_recipes.json`,
 `wrench_act.scripts.learning_recipe`); an argument given on the command line replaces the recipe's value.
 `--policy_style bilateral` (default) trains the bilateral wrench policy (BW) on wrench actions,
-`--policy_style vr` the VR pose policy (VP) on pose actions, with the same recipe.
+`--policy_style vr` the VR pose policy (VP) on pose actions, with the same recipe. `--action_space` picks the
+other action space for the same demonstrations, converted through the impedance model (`wrench-act-convert`):
+the study's BP (bilateral demonstrations, pose actions) and VW (VR demonstrations, wrench actions).
 
 1. generate scripted demonstrations (`wrench-act-generate`, one shard per core, merged),
 2. start the camera backbone from the machine's shared backbone, pretrained once on every task's
@@ -21,13 +23,14 @@ A recipe finishes within about 45 minutes on a 2-core CPU; larger settings are a
 import dataclasses
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from wrench_act.features import CAMERA_NAMES, action_names
+from wrench_act.features import ACTION_SPACES, CAMERA_NAMES, action_names
 from wrench_act.scripts.cli_args import (
     InputError,
     existing_file,
@@ -50,10 +53,11 @@ from wrench_act.scripts.learning_recipe import (
 )
 from wrench_act.sim.operators import OPERATORS
 from wrench_act.stats import wilson_interval
+from wrench_act.study.cells import POLICIES
 
 BIN = Path(sys.executable).parent
-# --policy_style: the demonstrations' interface and the policy's action space, and the study's name for it.
-POLICY_STYLES = {"bilateral": ("wrench", "BW"), "vr": ("pose", "VP")}
+# --policy_style: the demonstrations' interface, and the action space its demonstrations record.
+POLICY_STYLES = {"bilateral": "wrench", "vr": "pose"}
 # Recipe fields that a command-line argument of the same name (with dashes) overrides.
 RECIPE_ARGUMENTS = (
     "episodes", "backbone", "pretrain_steps", "pretrain_camera", "camera_height", "camera_width", "train_steps",
@@ -100,11 +104,17 @@ def _refuse_other_steps(what: str, found: int, asked: int) -> None:
 class DemoConfig:
     """The flags of `wrench-act-demo`. A stage setting left unset (None) takes the task's recipe value."""
 
-    # New, empty, or an earlier demo's folder (its dataset is resumed); default outputs/demo/<task>_<BW|VP>.
-    output_dir: Path | None = flag(None, check=output_dir_check("dataset"))
+    # New, empty, or an earlier demo's folder (it is resumed); default outputs/demo/<task>_<BW|BP|VW|VP>.
+    output_dir: Path | None = flag(None, check=output_dir_check(("dataset", "train")))
     task: str = flag("peg_insertion", check=one_of(sorted(OPERATORS)))
     # bilateral: bilateral demonstrations, wrench actions (BW); vr: VR demonstrations, pose actions (VP).
     policy_style: str = flag("bilateral", check=one_of(sorted(POLICY_STYLES)))
+    # The policy's action space; unset: the demonstrations' own. The other one trains on the demonstrations
+    # converted through the impedance model (BP: bilateral, pose; VW: VR, wrench).
+    action_space: str | None = flag(None, check=unless_none(one_of(ACTION_SPACES)))
+    # The demonstrations' folder (default <output_dir>/dataset): runs of one task and style may share it, a
+    # complete one is reused.
+    dataset_dir: Path | None = None
     # Also record the result in <dir>/<task>.json.
     results_dir: Path | None = None
     # A learning recipes file (default: the packaged configs/learning_recipes.json).
@@ -138,10 +148,15 @@ class DemoConfig:
     def check(self) -> None:
         """Resolve the recipe (every unset stage setting takes its value) and check the settings together."""
         self.recipe = _resolve_recipe(self)
+        if self.action_space is None:
+            self.action_space = POLICY_STYLES[self.policy_style]
+        self.policy_name = next(
+            name for name, pair in POLICIES.items() if pair == (self.policy_style, self.action_space)
+        )
         if self.train_config is None:
             self.train_config = self.recipe.train_config_path()
         if self.output_dir is None:
-            self.output_dir = Path("outputs/demo") / f"{self.task}_{POLICY_STYLES[self.policy_style][1]}"
+            self.output_dir = Path("outputs/demo") / f"{self.task}_{self.policy_name}"
         if self.seed + self.gen_jobs * SHARD_SEED_STRIDE > self.eval_seed:
             raise ValueError(
                 f"argument --eval_seed: {self.eval_seed} is within the demonstration seeds "
@@ -199,13 +214,13 @@ def demo(args: DemoConfig) -> None:
     out = args.output_dir.resolve()
     out.mkdir(parents=True, exist_ok=True)
     device = _device(args.device)
-    dataset_root = out / "dataset"
+    dataset_root = (args.dataset_dir or out / "dataset").resolve()
     train_dir = out / "train"
     eval_dir = out / "eval"
     episode_log = eval_dir / "episodes.jsonl"
     timings: dict[str, float] = {}
-    action_space, policy_name = POLICY_STYLES[args.policy_style]
-    repo_id = f"local/{args.task}_{args.policy_style}_{action_space}"
+    action_space, policy_name = args.action_space, args.policy_name
+    repo_id = f"local/{args.task}_{args.policy_style}_{POLICY_STYLES[args.policy_style]}"
 
     t = time.perf_counter()
     print(
@@ -233,6 +248,10 @@ def demo(args: DemoConfig) -> None:
     timings["generate_s"] = time.perf_counter() - t
 
     t = time.perf_counter()
+    train_repo_id, train_root = _converted_stage(args, out, repo_id, dataset_root)
+    timings["convert_s"] = time.perf_counter() - t
+
+    t = time.perf_counter()
     backbone = _backbone_stage(args, out, repo_id, dataset_root)
     timings["pretrain_s"] = time.perf_counter() - t
 
@@ -252,8 +271,8 @@ def demo(args: DemoConfig) -> None:
             [
                 str(BIN / "lerobot-train"),
                 f"--config_path={args.train_config}",
-                f"--dataset.repo_id={repo_id}",
-                f"--dataset.root={dataset_root}",
+                f"--dataset.repo_id={train_repo_id}",
+                f"--dataset.root={train_root}",
                 f"--steps={args.train_steps}",
                 f"--save_freq={args.train_steps}",
                 f"--batch_size={args.batch_size}",
@@ -269,26 +288,17 @@ def demo(args: DemoConfig) -> None:
 
     t = time.perf_counter()
     print(f"[4/4] evaluating {args.eval_episodes} episodes with lerobot-eval at 50 Hz ...", flush=True)
-    if episode_log.exists():
-        episode_log.unlink()
-    _run(
-        [
-            str(BIN / "lerobot-eval"),
-            f"--policy.path={checkpoint}",
-            f"--policy.device={device}",
-            f"--policy.n_action_steps={args.n_action_steps}",
-            "--env.type=wrench_act_sim",
-            f"--env.task={args.task}",
-            f"--env.action_space={action_space}",
-            f"--env.camera_height={args.camera_height}",
-            f"--env.camera_width={args.camera_width}",
-            f"--env.episode_log={episode_log}",
-            f"--eval.n_episodes={args.eval_episodes}",
-            "--eval.batch_size=1",
-            f"--seed={args.eval_seed}",
-            f"--output_dir={eval_dir}",
-        ],
-        out / "eval.log",
+    evaluate_policy(
+        checkpoint,
+        device=device,
+        task=args.task,
+        action_space=action_space,
+        camera_size=(args.camera_height, args.camera_width),
+        episodes=args.eval_episodes,
+        seed=args.eval_seed,
+        eval_dir=eval_dir,
+        log_path=out / "eval.log",
+        policy_arguments=[f"--policy.n_action_steps={args.n_action_steps}"],
     )
     timings["eval_s"] = time.perf_counter() - t
     result = measured_result(out, episode_log, timings, args)
@@ -298,6 +308,70 @@ def demo(args: DemoConfig) -> None:
         record_result(result, args.results_dir / f"{args.task}.json")
         report += f"result recorded in {args.results_dir / f'{args.task}.json'}\n"
     print(report)
+
+
+def evaluate_policy(
+    checkpoint: Path,
+    device: str,
+    task: str,
+    action_space: str,
+    camera_size: tuple[int, int],
+    episodes: int,
+    seed: int,
+    eval_dir: Path,
+    log_path: Path,
+    policy_arguments: tuple[str, ...] | list[str] = (),
+) -> list[dict]:
+    """Stock `lerobot-eval` of `checkpoint` on `wrench_act_sim` at 50 Hz, scenes from `seed`; returns the env's
+    episode log (`<eval_dir>/episodes.jsonl`: seed, success, p99 contact force per episode)."""
+    episode_log = eval_dir / "episodes.jsonl"
+    if episode_log.exists():
+        episode_log.unlink()
+    _run(
+        [
+            str(BIN / "lerobot-eval"),
+            f"--policy.path={checkpoint}",
+            f"--policy.device={device}",
+            *policy_arguments,
+            "--env.type=wrench_act_sim",
+            f"--env.task={task}",
+            f"--env.action_space={action_space}",
+            f"--env.camera_height={camera_size[0]}",
+            f"--env.camera_width={camera_size[1]}",
+            f"--env.episode_log={episode_log}",
+            f"--eval.n_episodes={episodes}",
+            "--eval.batch_size=1",
+            f"--seed={seed}",
+            f"--output_dir={eval_dir}",
+        ],
+        log_path,
+    )
+    return [json.loads(line) for line in episode_log.read_text().splitlines() if line.strip()]
+
+
+def _converted_stage(args: DemoConfig, out: Path, repo_id: str, dataset_root: Path) -> tuple[str, Path]:
+    """The dataset the policy trains on: the demonstrations, or for the other action space their conversion
+    through the impedance model with the default gains (kept while it holds every demonstration)."""
+    if args.action_space == POLICY_STYLES[args.policy_style]:
+        return repo_id, dataset_root
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from wrench_act.control.impedance import ImpedanceGains
+    from wrench_act.control.wrench_law import WrenchLawGains
+    from wrench_act.scripts.convert import convert_dataset
+
+    converted_repo_id = f"local/{args.task}_{args.policy_style}_{args.action_space}"
+    converted_root = out / f"dataset_{args.action_space}"
+    episodes = LeRobotDataset(repo_id, root=dataset_root).num_episodes
+    if converted_root.exists() and LeRobotDataset(converted_repo_id, root=converted_root).num_episodes == episodes:
+        print(f"[1/4] reusing the {args.action_space}-action conversion of the demonstrations", flush=True)
+    else:
+        if converted_root.exists():  # converted before more demonstrations were added
+            shutil.rmtree(converted_root)
+        print(f"[1/4] converting the demonstrations to {args.action_space} actions (impedance model) ...", flush=True)
+        convert_dataset(repo_id, dataset_root, converted_repo_id, converted_root, ImpedanceGains(), WrenchLawGains())
+    args.converted_from = {"repo_id": repo_id, "root": str(dataset_root), "episodes": episodes}
+    return converted_repo_id, converted_root
 
 
 def _backbone_stage(args: DemoConfig, out: Path, repo_id: str, dataset_root: Path) -> Path | None:
@@ -362,19 +436,19 @@ def measured_result(out: Path, episode_log: Path, timings: dict[str, float], arg
     successes = sum(bool(e["success"]) for e in episodes)
     lo, hi = wilson_interval(successes, n)
     shards = [args.seed + k * SHARD_SEED_STRIDE for k in range(args.gen_jobs)]
-    action_space, policy_name = POLICY_STYLES[args.policy_style]
     return {
         "task": args.task,
-        "policy": policy_name,
+        "policy": args.policy_name,
         "policy_style": args.policy_style,
-        "action_space": action_space,
+        "action_space": args.action_space,
+        "converted_from": getattr(args, "converted_from", None),
         "recipe": dataclasses.asdict(args.recipe),
         "recipe_differences_from_default": differences_from_default(args.task, args.recipes),
         "recipes_file": str(args.recipes) if args.recipes else "packaged configs/learning_recipes.json",
         "train_config": args.train_config.name,
         "seeds": {
             "demonstrations_first_seed_of_each_shard": shards,
-            "demonstration_attempts": _attempted_seeds(out),
+            "demonstration_attempts": _attempted_seeds((args.dataset_dir or out / "dataset").resolve()),
             "evaluation": [args.eval_seed, args.eval_seed + n - 1],
         },
         "backbone": args.backbone_record,
@@ -397,11 +471,11 @@ def measured_result(out: Path, episode_log: Path, timings: dict[str, float], arg
     }
 
 
-def _attempted_seeds(out: Path) -> list[list[int]]:
+def _attempted_seeds(dataset_root: Path) -> list[list[int]]:
     """[first, last] scene seed that each demonstration shard attempted (failed attempts included)."""
-    shards_file = out / "dataset" / "meta" / "wrench_act_shards.json"
+    shards_file = dataset_root / "meta" / "wrench_act_shards.json"
     if not shards_file.exists():
-        progress = out / "dataset" / "meta" / "wrench_act_generation.json"
+        progress = dataset_root / "meta" / "wrench_act_generation.json"
         shards = [json.loads(progress.read_text())] if progress.exists() else []
     else:
         shards = json.loads(shards_file.read_text())
@@ -455,14 +529,16 @@ def summarize(
         f"(95 % Wilson CI {100 * lo:.0f}-{100 * hi:.0f} %)",
         f"- median 99th-percentile TCP contact force: {ev['median_p99_force_n']:.1f} N",
         f"- demonstrations: {args.episodes} scripted {args.policy_style} episodes from seed {args.seed} "
-        f"({args.gen_jobs} shards, shard k from seed + k * {SHARD_SEED_STRIDE}), {dataset_root}",
+        f"({args.gen_jobs} shards, shard k from seed + k * {SHARD_SEED_STRIDE}), {dataset_root}"
+        + (f"; trained on their {args.action_space}-action conversion" if result["converted_from"] else ""),
         f"- backbone: {starts[record['start']]}",
         f"- policy: wrench_act, {args.train_steps} steps, batch {args.batch_size}, checkpoint {checkpoint}",
         f"- evaluation: lerobot-eval, {n} episodes at 50 Hz, {args.n_action_steps} actions per inference, "
         f"seeds from {args.eval_seed}; {eval_dir / 'eval_info.json'}",
         f"- per-episode contact forces: {episode_log}",
         f"- videos: {videos[0] if videos else 'none'}{f' (+{len(videos) - 1} more)' if len(videos) > 1 else ''}",
-        f"- wall time: generate {wall['generate']:.0f} s, pretrain {wall['pretrain']:.0f} s, "
+        f"- wall time: generate {wall['generate']:.0f} s, convert {wall['convert']:.0f} s, "
+        f"pretrain {wall['pretrain']:.0f} s, "
         f"train {wall['train']:.0f} s, eval {wall['eval']:.0f} s, total {result['wall_total_min']:.1f} min",
     ]
     report = "\n".join(lines) + "\n"

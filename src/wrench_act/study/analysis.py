@@ -105,8 +105,8 @@ def verdicts(
     frequency: tuple[str, list[float], float] | None = None,
     box: tuple[str, str] | None = None,
 ) -> list[Verdict]:
-    """A verdict on each of the paper's claims. `frequency`: (task, the ablation's rates in Hz, the nominal rate);
-    `box`: (nominal task, raised task)."""
+    """A verdict on each of the paper's claims. `frequency`: (task, the ablation's reduced rates in Hz, the nominal
+    rate), each an ablation cell of BW at that `inference_hz`; `box`: (nominal task, raised task)."""
     table = success_table(cells, tasks, ["BW", "BP", "VW", "VP"])
     found = comparisons(table)
     out = []
@@ -148,7 +148,8 @@ def verdicts(
         claim = (
             f"success on {task} is sensitive to inference frequency ({nominal_hz:g} Hz against {min(rates_hz):g} Hz)"
         )
-        nominal, slowest = rate(find(cells, task, "BW")), rate(find(cells, task, "BW", min(rates_hz)))
+        nominal = rate(find(cells, task, "BW", nominal_hz))
+        slowest = rate(find(cells, task, "BW", min(rates_hz)))
         if nominal is None or slowest is None:
             out.append(Verdict(claim, None, "the nominal or the slowest rate's cell is missing"))
         else:

@@ -94,12 +94,12 @@ def contact_force_distributions(cells: list[CellResult], tasks: list[str], polic
 def frequency_curve(
     cells: list[CellResult], task: str, rates_hz: list[float], nominal_hz: float, out_dir: Path
 ) -> Path:
-    """BW's success against its inference rate on `task`, with Wilson intervals; the nominal rate's cell is the
-    task's nominal BW cell."""
+    """BW's success against its inference rate on `task` (the ablation's cells, `inference_hz` set), with Wilson
+    intervals."""
     plt = _pyplot()
     points = []
     for hz in sorted({*rates_hz, nominal_hz}):
-        r = rate(find(cells, task, "BW", None if hz == nominal_hz else hz))
+        r = rate(find(cells, task, "BW", hz))
         if r is not None:
             points.append((hz, r))
     rows = [[hz, r.successes, r.trials, f"{r.value:.4f}", *(f"{v:.4f}" for v in r.interval)] for hz, r in points]

@@ -24,6 +24,8 @@ class StudyLayout:
             "pen_writing",
         ]
     )
+    # BW re-inferring at each rate in simulated time (`--policy.inference_hz`); the nominal rate re-infers every
+    # 20 ms step, the paper's setting, whatever the task's recipe runs between inferences.
     frequency_task: str = "connector_insertion"
     frequency_rates_hz: list[float] = field(default_factory=lambda: [30.0, 15.0, 5.0, 1.0])
     nominal_hz: float = 50.0
@@ -90,7 +92,7 @@ def write_report(cells_dir: Path, out_dir: Path, layout: StudyLayout | None = No
     paper_hz = paper["inference_hz_ablation"]["success_pct"]
     rows = []
     for hz in [layout.nominal_hz, *layout.frequency_rates_hz]:
-        r = rate(find(cells, layout.frequency_task, "BW", None if hz == layout.nominal_hz else hz))
+        r = rate(find(cells, layout.frequency_task, "BW", hz))
         rows.append([f"{hz:g}", _pct(r), f"{paper_hz.get(f'{hz:g}', '-')} %"])
     lines += _table(["inference rate (Hz)", "twin", "paper"], rows) + [""]
     pictures.append(

@@ -1,0 +1,193 @@
+"""`wrench-act-study`: the paper's study on the twin, resumable, one cell at a time.
+
+Stages (`--stages`, all by default, in this order):
+
+1. `cells`: every (task, policy) of `--tasks` x `--policies` trained and evaluated by `wrench-act-demo` with the
+   task's recipe at `--scale` (BW, BP on the task's bilateral demonstrations, VW, VP on its VR ones: one dataset
+   per task and interface, shared by its two policies, generated on first use);
+2. `frequency`: BW of `--frequency_task` re-inferring at 50, 30, 15, 5 and 1 Hz in simulated time
+   (`--policy.inference_hz`), the paper's inference-frequency ablation;
+3. `box`: the pen-writing policies evaluated with the box raised by 2.5 cm (`pen_writing_raised`);
+4. `report`: `report/report.md`, its figures and their CSVs (`wrench_act.study.report`).
+
+A finished cell leaves `cells/<task>__<policy>[__<hz>hz].json` (its rollouts, the scale and the commit); a rerun
+skips every cell whose file exists, so a run stopped anywhere goes on where it stopped. Scales are data
+(`configs/study_scales.json`): `smoke` for tests, `cpu` (the recipes), `paper` (150,000 steps at batch 32, GPU).
+"""
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from wrench_act.package_files import packaged_config
+from wrench_act.scripts.cli_args import flag, one_of, parse_config, positive, run
+from wrench_act.sim.tasks import TRAINING_TASKS
+from wrench_act.study.cells import POLICIES, CellResult, EpisodeOutcome, find, read_cells
+from wrench_act.study.report import StudyLayout, write_report
+
+SCALES_FILE = "study_scales.json"
+STAGES = ("cells", "frequency", "box", "report")
+
+
+def scales() -> dict[str, dict]:
+    return json.loads(packaged_config(SCALES_FILE).read_text())
+
+
+@dataclass
+class StudyConfig:
+    """The flags of `wrench-act-study`."""
+
+    # data/ (one dataset per task and interface), runs/ (one wrench-act-demo folder per cell), ablations/, cells/
+    # (the finished cells' files) and report/.
+    output_dir: Path = Path("outputs/study")
+    # smoke, cpu or paper (configs/study_scales.json).
+    scale: str = flag("cpu", check=one_of(sorted(scales())))
+    tasks: list[str] = flag(default_factory=lambda: list(TRAINING_TASKS), check=one_of(TRAINING_TASKS))
+    # BW, BP (bilateral demonstrations, wrench or pose actions), VW, VP (VR demonstrations).
+    policies: list[str] = flag(default_factory=lambda: list(POLICIES), check=one_of(list(POLICIES)))
+    # cells, frequency, box, report.
+    stages: list[str] = flag(default_factory=lambda: list(STAGES), check=one_of(STAGES))
+    # The frequency ablation's reduced rates (Hz), beside the nominal 50 Hz; the paper's by default.
+    frequency_rates_hz: list[float] = flag(default_factory=lambda: list(StudyLayout().frequency_rates_hz))
+    # Demonstrations generated side by side (about one per core).
+    gen_jobs: int = flag(2, check=positive)
+    # Evaluation scenes start here, never seen in training (the demo refuses overlapping seeds).
+    eval_seed: int = 100_000
+
+
+def _demo_arguments(config: StudyConfig, task: str, policy: str) -> list[str]:
+    style, action_space = POLICIES[policy]
+    settings = dict(scales()[config.scale]["demo"])
+    if "train_config" in settings:
+        settings["train_config"] = packaged_config(settings["train_config"])
+    return [
+        f"--output_dir={config.output_dir / 'runs' / f'{task}_{policy}'}",
+        f"--dataset_dir={config.output_dir / 'data' / f'{task}_{style}'}",
+        f"--task={task}",
+        f"--policy_style={style}",
+        f"--action_space={action_space}",
+        f"--gen_jobs={config.gen_jobs}",
+        f"--eval_seed={config.eval_seed}",
+        *(f"--{name}={value}" for name, value in settings.items()),
+    ]
+
+
+def _cell_meta(config: StudyConfig, extra: dict) -> dict:
+    from wrench_act.provenance import provenance
+
+    return {"scale": config.scale, "scale_settings": scales()[config.scale], **extra, **provenance()}
+
+
+def _outcomes(episodes: list[dict]) -> list[EpisodeOutcome]:
+    return [EpisodeOutcome(int(e["seed"]), bool(e["success"]), float(e["p99_force_n"])) for e in episodes]
+
+
+def run_cell(config: StudyConfig, task: str, policy: str) -> CellResult:
+    """Train and evaluate one policy on one task with `wrench-act-demo`; its result becomes the cell's file."""
+    from wrench_act.scripts.demo import demo, parse_args
+
+    args = parse_args(_demo_arguments(config, task, policy))
+    demo(args)
+    result = json.loads((args.output_dir / "result.json").read_text())
+    meta = {"run": str(args.output_dir), "wall_min": result["wall_total_min"], "recipe": result["recipe"]}
+    return CellResult(task, policy, _outcomes(result["eval"]["episodes_detail"]), None, _cell_meta(config, meta))
+
+
+def _trained_run(config: StudyConfig, task: str, policy: str) -> tuple[Path, dict]:
+    run_dir = config.output_dir / "runs" / f"{task}_{policy}"
+    result_file = run_dir / "result.json"
+    if not result_file.exists():
+        raise RuntimeError(f"the ablation needs the trained {policy} of {task}: run the `cells` stage for it first")
+    return run_dir / "train" / "checkpoints" / "last" / "pretrained_model", json.loads(result_file.read_text())
+
+
+def run_evaluation_cell(
+    config: StudyConfig,
+    task: str,
+    policy: str,
+    eval_task: str,
+    episodes: int,
+    inference_hz: float | None,
+) -> CellResult:
+    """Evaluate `policy` trained on `task` on `eval_task` (another rate, another box height)."""
+    from wrench_act.scripts.demo import _device, evaluate_policy
+
+    checkpoint, trained = _trained_run(config, task, policy)
+    recipe = trained["recipe"]
+    name = f"{eval_task}_{policy}" + ("" if inference_hz is None else f"_{inference_hz:g}hz")
+    eval_dir = config.output_dir / "ablations" / name
+    eval_dir.mkdir(parents=True, exist_ok=True)
+    policy_arguments = (
+        [f"--policy.n_action_steps={recipe['n_action_steps']}"]
+        if inference_hz is None
+        else [f"--policy.inference_hz={inference_hz}"]
+    )
+    t0 = time.perf_counter()
+    log = evaluate_policy(
+        checkpoint,
+        device=_device(scales()[config.scale]["demo"].get("device", "auto")),
+        task=eval_task,
+        action_space=POLICIES[policy][1],
+        camera_size=(recipe["camera_height"], recipe["camera_width"]),
+        episodes=episodes,
+        seed=config.eval_seed,
+        eval_dir=eval_dir,
+        log_path=eval_dir / "eval.log",
+        policy_arguments=policy_arguments,
+    )
+    meta = {"checkpoint": str(checkpoint), "trained_on": task, "wall_min": round((time.perf_counter() - t0) / 60, 1)}
+    return CellResult(eval_task, policy, _outcomes(log), inference_hz, _cell_meta(config, meta))
+
+
+def planned_cells(config: StudyConfig, layout: StudyLayout) -> list[tuple[str, tuple]]:
+    """Every cell the asked-for stages make, as (stage, arguments of its runner), in order."""
+    scale = scales()[config.scale]
+    plan: list[tuple[str, tuple]] = []
+    if "cells" in config.stages:
+        plan += [("cells", (task, policy)) for task in config.tasks for policy in config.policies]
+    if "frequency" in config.stages and layout.frequency_task in config.tasks and "BW" in config.policies:
+        task = layout.frequency_task
+        plan.append(("frequency", (task, "BW", task, scale["nominal_frequency_episodes"], layout.nominal_hz)))
+        plan += [("frequency", (task, "BW", task, scale["frequency_episodes"], hz)) for hz in layout.frequency_rates_hz]
+    if "box" in config.stages and layout.box_nominal_task in config.tasks:
+        task, raised = layout.box_nominal_task, layout.box_raised_task
+        plan += [("box", (task, policy, raised, scale["box_episodes"], None)) for policy in config.policies]
+    return plan
+
+
+def _cell_key(stage: str, arguments: tuple) -> tuple[str, str, float | None]:
+    if stage == "cells":
+        return arguments[0], arguments[1], None
+    return arguments[2], arguments[1], arguments[4]
+
+
+def study(config: StudyConfig) -> None:
+    layout = StudyLayout(tasks=list(config.tasks), frequency_rates_hz=list(config.frequency_rates_hz))
+    cells_dir = config.output_dir / "cells"
+    for stage, arguments in planned_cells(config, layout):
+        task, policy, inference_hz = _cell_key(stage, arguments)
+        label = f"{task} {policy}" + ("" if inference_hz is None else f" at {inference_hz:g} Hz")
+        if find(read_cells(cells_dir), task, policy, inference_hz) is not None:
+            print(f"[study] {stage}: {label} is finished, skipped", flush=True)
+            continue
+        print(f"[study] {stage}: {label} ...", flush=True)
+        cell = run_cell(config, *arguments) if stage == "cells" else run_evaluation_cell(config, *arguments)
+        cell.write(cells_dir)
+        print(f"[study] {stage}: {label}: {cell.successes}/{cell.trials}, {cell.meta['wall_min']} min", flush=True)
+    if "report" in config.stages:
+        path = write_report(cells_dir, config.output_dir / "report", layout)
+        print(f"[study] report: {path}", flush=True)
+
+
+def parse_args(argv: list[str] | None = None) -> StudyConfig:
+    return parse_config(StudyConfig, argv, "wrench-act-study")
+
+
+def main(argv: list[str] | None = None) -> None:
+    config = parse_args(argv)
+    run("wrench-act-study", lambda: study(config))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,61 @@
+"""`wrench-act-study` at smoke scale: cells trained and evaluated through `wrench-act-demo`, the frequency
+ablation through stock `lerobot-eval`, a report from the cells' files, and a rerun that skips finished cells."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.cli import run_cli
+from wrench_act.scripts.study import StudyConfig, planned_cells
+from wrench_act.study.report import StudyLayout
+
+
+def test_the_full_study_plans_every_cell_of_the_paper_once() -> None:
+    config = StudyConfig()
+    plan = planned_cells(config, StudyLayout())
+    stages = [stage for stage, _ in plan]
+    assert stages.count("cells") == 20 and stages.count("frequency") == 5 and stages.count("box") == 4
+    rates = [arguments[4] for stage, arguments in plan if stage == "frequency"]
+    assert rates == [50.0, 30.0, 15.0, 5.0, 1.0]
+    episodes = [arguments[3] for stage, arguments in plan if stage == "frequency"]
+    assert episodes == [50, 25, 25, 25, 25]  # the paper's rollouts per rate
+    assert {arguments[2] for stage, arguments in plan if stage == "box"} == {"pen_writing_raised"}
+
+
+def test_an_ablation_whose_task_is_not_in_the_study_is_not_planned() -> None:
+    config = StudyConfig(tasks=["peg_insertion"])
+    assert {stage for stage, _ in planned_cells(config, StudyLayout(tasks=["peg_insertion"]))} == {"cells"}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(1200)
+def test_smoke_study_trains_evaluates_reports_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "study"
+    arguments = [
+        f"--output_dir={out}", "--scale=smoke", "--tasks=[connector_insertion]", "--policies=[BW,BP]",
+        "--stages=[cells,frequency,report]", "--frequency_rates_hz=[1]",
+    ]  # fmt: skip
+    first = run_cli("wrench-act-study", *arguments)
+    assert first.returncode == 0, first.stdout[-3000:]
+    cells = sorted(p.name for p in (out / "cells").glob("*.json"))
+    assert cells == sorted(
+        ["connector_insertion__BW.json", "connector_insertion__BP.json"]
+        + [f"connector_insertion__BW__{hz}hz.json" for hz in (50, 1)]
+    )
+    # BW and BP learn from the same bilateral demonstrations, generated once; BP from their pose conversion.
+    assert sorted(p.name for p in (out / "data").iterdir()) == ["connector_insertion_bilateral"]
+    bp = json.loads((out / "runs" / "connector_insertion_BP" / "result.json").read_text())
+    assert bp["converted_from"]["root"] == str(out / "data" / "connector_insertion_bilateral")
+    cell = json.loads((out / "cells" / "connector_insertion__BW__1hz.json").read_text())
+    assert cell["inference_hz"] == 1.0 and len(cell["episodes"]) == 1 and cell["meta"]["scale"] == "smoke"
+    assert len(cell["meta"]["commit"].removesuffix("-dirty")) == 40
+    report = (out / "report" / "report.md").read_text()
+    assert "## Inference frequency: BW on connector_insertion" in report
+    assert "| success on connector_insertion is sensitive to inference frequency" in report
+    assert "not measured" in report  # the claims over tasks and policies this study left out
+
+    again = run_cli("wrench-act-study", *arguments)
+    assert again.returncode == 0, again.stdout[-3000:]
+    assert again.stdout.count("is finished, skipped") == 4
+    assert "lerobot-train" not in again.stdout
