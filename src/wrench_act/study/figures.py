@@ -23,6 +23,21 @@ def _pyplot():
     return plt
 
 
+RATE_COLUMNS = ["successes", "trials", "rate", "wilson_lo", "wilson_hi"]
+
+
+def _rate_columns(r: Rate) -> list:
+    lo, hi = r.interval
+    return [r.successes, r.trials, f"{r.value:.4f}", f"{lo:.4f}", f"{hi:.4f}"]
+
+
+def _save(plt, fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
     with path.open("w", newline="") as f:
         writer = csv.writer(f)
@@ -40,12 +55,9 @@ def success_heatmap(table: dict[str, dict[str, Rate]], policies: list[str], out_
         for j, policy in enumerate(policies):
             r = table[task].get(policy)
             if r is not None:
-                lo, hi = r.interval
                 values[i, j] = r.value
-                rows.append([task, policy, r.successes, r.trials, f"{r.value:.4f}", f"{lo:.4f}", f"{hi:.4f}"])
-    _write_csv(
-        out_dir / "success_table.csv", ["task", "policy", "successes", "trials", "rate", "wilson_lo", "wilson_hi"], rows
-    )
+                rows.append([task, policy, *_rate_columns(r)])
+    _write_csv(out_dir / "success_table.csv", ["task", "policy", *RATE_COLUMNS], rows)
     fig, ax = plt.subplots(figsize=(1.6 * len(policies) + 2.5, 0.6 * len(tasks) + 1.5))
     ax.imshow(values, vmin=0.0, vmax=1.0, cmap="viridis", aspect="auto")
     for i, task in enumerate(tasks):
@@ -58,11 +70,7 @@ def success_heatmap(table: dict[str, dict[str, Rate]], policies: list[str], out_
     ax.set_xticks(range(len(policies)), policies)
     ax.set_yticks(range(len(tasks)), [t.replace("_", " ") for t in tasks])
     ax.set_title("Success (95 % Wilson interval)")
-    fig.tight_layout()
-    path = out_dir / "success_table.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / "success_table.png")
 
 
 def contact_force_distributions(cells: list[CellResult], tasks: list[str], policies: list[str], out_dir: Path) -> Path:
@@ -84,11 +92,7 @@ def contact_force_distributions(cells: list[CellResult], tasks: list[str], polic
             ax.boxplot(data, tick_labels=present)
         ax.set_title(task.replace("_", " "), fontsize=9)
         ax.set_ylabel("p99 |F| per rollout (N)")
-    fig.tight_layout()
-    path = out_dir / "contact_force.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / "contact_force.png")
 
 
 def frequency_curve(
@@ -102,12 +106,8 @@ def frequency_curve(
         r = rate(find(cells, task, "BW", hz))
         if r is not None:
             points.append((hz, r))
-    rows = [[hz, r.successes, r.trials, f"{r.value:.4f}", *(f"{v:.4f}" for v in r.interval)] for hz, r in points]
-    _write_csv(
-        out_dir / "inference_frequency.csv",
-        ["inference_hz", "successes", "trials", "rate", "wilson_lo", "wilson_hi"],
-        rows,
-    )
+    rows = [[hz, *_rate_columns(r)] for hz, r in points]
+    _write_csv(out_dir / "inference_frequency.csv", ["inference_hz", *RATE_COLUMNS], rows)
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
     if points:
         hz = np.array([p[0] for p in points])
@@ -120,11 +120,7 @@ def frequency_curve(
     ax.set_ylabel("success (%)")
     ax.set_ylim(0, 100)
     ax.set_title(f"BW on {task.replace('_', ' ')}")
-    fig.tight_layout()
-    path = out_dir / "inference_frequency.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / "inference_frequency.png")
 
 
 def box_height_bars(
@@ -142,22 +138,16 @@ def box_height_bars(
             if r is None:
                 continue
             lo, hi = r.interval
-            rows.append([label, policy, r.successes, r.trials, f"{r.value:.4f}", f"{lo:.4f}", f"{hi:.4f}"])
+            rows.append([label, policy, *_rate_columns(r)])
             xs.append(j + (k - 0.5) * width)
             values.append(100 * r.value)
             errors[0].append(100 * (r.value - lo))
             errors[1].append(100 * (hi - r.value))
         ax.bar(xs, values, width, yerr=errors, capsize=3, label=label)
-    _write_csv(
-        out_dir / "box_height.csv", ["box", "policy", "successes", "trials", "rate", "wilson_lo", "wilson_hi"], rows
-    )
+    _write_csv(out_dir / "box_height.csv", ["box", "policy", *RATE_COLUMNS], rows)
     ax.set_xticks(range(len(policies)), policies)
     ax.set_ylabel("success (%)")
     ax.set_ylim(0, 100)
     ax.legend()
     ax.set_title("Pen writing: box height")
-    fig.tight_layout()
-    path = out_dir / "box_height.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out_dir / "box_height.png")
