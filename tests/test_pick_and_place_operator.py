@@ -8,7 +8,7 @@ import pytest
 
 from tests.operator_drive import drive_bilateral
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.sim.operators import make_operator
+from wrench_act.sim.operators import make_operator, make_vr_operator
 from wrench_act.sim.operators.base import OperatorInput
 from wrench_act.sim.operators.pick_and_place import FuseClippingOperator
 
@@ -61,6 +61,32 @@ def test_the_lift_waits_for_the_fingers_to_close_on_the_part_not_for_a_clock(goa
     assert operator.phase == "lift"
 
 
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_the_part_comes_down_as_it_closes_in_on_its_aim_without_waiting_to_be_aligned(goal, style: str) -> None:
+    """The carried part's height is a continuous, rising function of its distance to the aim: no hover-then-drop."""
+    operator = (make_operator if style == "bilateral" else make_vr_operator)("fuse_clipping", seed=0)
+    operator.params.aim_noise_m = 0.0
+    heights_m = []
+    for off_aim_m in np.arange(0.0, 0.06, 0.0005):
+        operator.reset()
+        operator.phase = "place"
+        carried = {**goal, "part_bottom": goal["part_bottom"] + np.array([off_aim_m, 0.0, 0.05])}
+        obs = _input(carried, gripper_pos=0.67)
+        obs.tcp_pose = obs.tcp_pose.copy()
+        obs.tcp_pose[:3] = carried["part_bottom"] + np.array([0.0, 0.0, 0.085])
+        obs.tcp_twist = np.array([-0.2, 0.0, 0.0, 0.0, 0.0, 0.0])  # still moving fast towards the aim
+        target, _, _ = operator.plan(obs)
+        heights_m.append(target[2] - 0.085)  # the part bottom's target height
+    heights_m = np.array(heights_m)
+    entry_m = goal["entry"][2]
+    assert heights_m[0] < entry_m  # aimed into the entry, to touch it
+    assert np.all(np.diff(heights_m) >= 0.0)
+    p = operator.params
+    steepest = p.funnel_slope + operator.touch_depth_m() / p.funnel_touch_ramp_m
+    assert np.max(np.diff(heights_m)) <= steepest * 0.0005 + 1e-9  # no step anywhere
+    assert heights_m[20] < heights_m[-1] - 0.005  # 10 mm off, already coming down from the carry height
+
+
 @pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])
 def test_no_decision_reads_the_episode_clock(task: str) -> None:
     """Along a whole scripted episode, the same observation at another time gives the same action."""
@@ -90,7 +116,7 @@ def test_no_decision_reads_the_episode_clock(task: str) -> None:
         assert twin.is_success()
     finally:
         robot.disconnect()
-    assert {"grasp", "lift", "transfer", "lower", "release"} <= phases
+    assert {"grasp", "lift", "place", "release"} <= phases
 
 
 def test_the_fan_person_slides_across_the_rib_until_the_prongs_drop_and_mounts_it() -> None:

@@ -7,7 +7,9 @@ on a timer, so that a policy seeing the same can predict the next action:
 
 - open above the part, then lower until the gripper housing touches the part top;
 - close; lift once the fingers have closed on the part;
-- carry the part over the aim point of its place, then lower onto the entry (the clip plate, the rib's top);
+- carry the part to the aim point of its place along a funnel: the hand's height above the entry (the clip plate,
+  the rib's top) is a continuous function of the part's horizontal distance to the aim, so the part comes down
+  as it closes in, without waiting on an alignment threshold, and lands on the entry near the aim;
 - on the entry: press (bilateral: a push that grows a step beyond what is felt, up to a cap; VR: aim below,
   which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated). Where
   the fit is finer than the aim (the fan's 0.5 mm a side), first slide back and forth across the fit on the
@@ -31,7 +33,11 @@ class PickPlaceParams:
     """The person's hand and eyes (m, N, N/m, Ns/m, s; closure 0 open .. 1 closed)."""
 
     carry_height_m: float = 0.13  # tcp height while carrying
-    align_tolerance_m: float = 0.0015  # part-to-aim horizontal error before lowering
+    # The funnel: the part's bottom is aimed `funnel_slope` m above the entry per m of horizontal distance to the aim
+    # beyond `funnel_flat_m`; within it, into the entry to touch it, the touch fading out over `funnel_touch_ramp_m`.
+    funnel_slope: float = 1.5
+    funnel_flat_m: float = 0.001
+    funnel_touch_ramp_m: float = 0.001
     hand_stiffness_n_m: float = 250.0
     hand_damping_ns_m: float = 15.0
     max_hand_force_n: float = 30.0
@@ -41,6 +47,7 @@ class PickPlaceParams:
     press_force_n: float = 25.0  # the press's cap
     press_step_n: float = 1.0  # each control period the press grows this much beyond the felt push
     vr_press_depth_m: float = 0.05
+    vr_touch_depth_m: float = 0.006  # how far below a contact the controller is held to touch it (~3 N)
     vr_max_step_m: float = 0.012  # how far the controller leads the tcp per 20 ms (~6 N of impedance pull)
     vr_slide_lead_m: float = 0.008  # how far the controller leads the tcp along a slide (~4 N of impedance pull)
     grasp_closure: float = 0.6  # finger closure at which the fingers hold the part (both parts settle at 0.67)
@@ -73,6 +80,10 @@ class _PickPlacePhases:
         self._place_aim: np.ndarray | None = None
         self.slide_velocity = np.zeros(2)  # desired sliding velocity (m/s, base frame xy) while searching
 
+    def touch_depth_m(self) -> float:
+        """How far below a surface the hand is aimed to touch it with about the touch force (m)."""
+        raise NotImplementedError
+
     def plan(self, obs: OperatorInput) -> tuple[np.ndarray, float, str]:
         """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'hold')."""
         p, g = self.params, obs.goal
@@ -102,23 +113,23 @@ class _PickPlacePhases:
         if self.phase == "lift":
             target = np.array([tcp[0], tcp[1], p.carry_height_m])
             if tcp[2] > p.carry_height_m - 0.01:
-                self.phase = "transfer"
+                self.phase = "place"
             return target, 1.0, "spring"
         aim = g["place"][:2] + self._place_aim
         entry_z = g["entry"][2]
         over_aim = np.concatenate([aim + hand_offset[:2], [entry_z + hand_offset[2]]])
-        if self.phase == "transfer":
-            target = np.array([*(aim + hand_offset[:2]), p.carry_height_m])
-            if np.linalg.norm(aim - bottom[:2]) < p.align_tolerance_m and slow:
-                self.phase = "lower"
-            return target, 1.0, "spring"
         dropped = bottom[2] < entry_z - p.entry_drop_m
-        if self.phase == "lower":
+        if self.phase == "place":
             if bool(g["done"]):  # well aligned, it went home without a push
                 self.phase = "release"
             elif contact and bottom[2] < entry_z + 0.003:
                 self.phase = "search" if p.entry_search is not None and not dropped else "press"
-            return over_aim, 1.0, "touch"
+            off_aim = float(np.linalg.norm(aim - bottom[:2]))
+            beyond = max(off_aim - p.funnel_flat_m, 0.0)
+            touch = self.touch_depth_m() * max(1.0 - beyond / p.funnel_touch_ramp_m, 0.0)
+            above_entry = p.funnel_slope * beyond - touch
+            height = min(entry_z + hand_offset[2] + above_entry, p.carry_height_m)
+            return np.array([*(aim + hand_offset[:2]), height]), 1.0, "spring"
         if self.phase == "search":
             if dropped:
                 self.phase = "press"
@@ -142,6 +153,9 @@ class _PickPlacePhases:
 
 
 class _BilateralPickPlace(_PickPlacePhases, ScriptedOperator):
+    def touch_depth_m(self) -> float:
+        return self.params.touch_force_n / self.params.hand_stiffness_n_m
+
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
         target, gripper, mode = self.plan(obs)
@@ -168,6 +182,9 @@ class _BilateralPickPlace(_PickPlacePhases, ScriptedOperator):
 
 
 class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
+    def touch_depth_m(self) -> float:
+        return self.params.vr_touch_depth_m
+
     def act(self, obs: OperatorInput) -> tuple[np.ndarray, float]:
         p = self.params
         target, gripper, mode = self.plan(obs)
@@ -181,7 +198,7 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
             axis = p.entry_search_axis
             target[axis] = tcp[axis] + np.sign(self.slide_velocity[axis]) * p.vr_slide_lead_m
         if mode in ("touch", "slide"):
-            target[2] -= 0.006  # a few N into the contact
+            target[2] -= p.vr_touch_depth_m
         elif mode == "press":
             target[2] -= p.vr_press_depth_m
         rotvec = unwrap_rotvec(matrix_to_rotvec(obs.goal["tool_rotation"]), obs.tcp_pose[3:])
