@@ -14,18 +14,17 @@ from wrench_act.study.report import StudyLayout
 def test_the_full_study_plans_every_cell_of_the_paper_once() -> None:
     config = StudyConfig()
     plan = planned_cells(config, StudyLayout())
-    stages = [stage for stage, _ in plan]
+    stages = [cell.stage for cell in plan]
     assert stages.count("cells") == 20 and stages.count("frequency") == 5 and stages.count("box") == 4
-    rates = [arguments[4] for stage, arguments in plan if stage == "frequency"]
-    assert rates == [50.0, 30.0, 15.0, 5.0, 1.0]
-    episodes = [arguments[3] for stage, arguments in plan if stage == "frequency"]
-    assert episodes == [50, 25, 25, 25, 25]  # the paper's rollouts per rate
-    assert {arguments[2] for stage, arguments in plan if stage == "box"} == {"pen_writing_raised"}
+    frequency = [cell for cell in plan if cell.stage == "frequency"]
+    assert [cell.inference_hz for cell in frequency] == [50.0, 30.0, 15.0, 5.0, 1.0]
+    assert [cell.episodes for cell in frequency] == [50, 25, 25, 25, 25]  # the paper's rollouts per rate
+    assert {cell.eval_task for cell in plan if cell.stage == "box"} == {"pen_writing_raised"}
 
 
 def test_an_ablation_whose_task_is_not_in_the_study_is_not_planned() -> None:
     config = StudyConfig(tasks=["peg_insertion"])
-    assert {stage for stage, _ in planned_cells(config, StudyLayout(tasks=["peg_insertion"]))} == {"cells"}
+    assert {cell.stage for cell in planned_cells(config, StudyLayout(tasks=["peg_insertion"]))} == {"cells"}
 
 
 @pytest.mark.slow

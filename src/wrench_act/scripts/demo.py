@@ -75,7 +75,8 @@ def _run(cmd: list[str], log_path: Path) -> None:
         raise RuntimeError(f"{Path(cmd[0]).name} failed (exit {proc.returncode}); log {log_path}:\n{tail}")
 
 
-def _device(requested: str) -> str:
+def resolve_device(requested: str) -> str:
+    """`requested`, or for "auto" the GPU when torch sees one, else the CPU."""
     if requested != "auto":
         return requested
     import torch
@@ -213,7 +214,7 @@ def main(argv: list[str] | None = None) -> None:
 def demo(args: DemoConfig) -> None:
     out = args.output_dir.resolve()
     out.mkdir(parents=True, exist_ok=True)
-    device = _device(args.device)
+    device = resolve_device(args.device)
     dataset_root = (args.dataset_dir or out / "dataset").resolve()
     train_dir = out / "train"
     eval_dir = out / "eval"

@@ -102,79 +102,100 @@ def _trained_run(config: StudyConfig, task: str, policy: str) -> tuple[Path, dic
     return run_dir / "train" / "checkpoints" / "last" / "pretrained_model", json.loads(result_file.read_text())
 
 
-def run_evaluation_cell(
-    config: StudyConfig,
-    task: str,
-    policy: str,
-    eval_task: str,
-    episodes: int,
-    inference_hz: float | None,
-) -> CellResult:
-    """Evaluate `policy` trained on `task` on `eval_task` (another rate, another box height)."""
-    from wrench_act.scripts.demo import _device, evaluate_policy
+@dataclass(frozen=True)
+class PlannedCell:
+    """One cell of the plan: `policy` trained on `task`, evaluated on `eval_task`.
 
-    checkpoint, trained = _trained_run(config, task, policy)
+    A `cells` cell trains and evaluates with the recipe (`episodes` and `inference_hz` None); an ablation cell
+    evaluates an already trained policy on `episodes` scenes, re-inferring at `inference_hz` (Hz, simulated time)
+    or with the recipe's chunk execution (None).
+    """
+
+    stage: str
+    task: str
+    policy: str
+    eval_task: str
+    episodes: int | None = None
+    inference_hz: float | None = None
+
+    @property
+    def label(self) -> str:
+        return f"{self.eval_task} {self.policy}" + (
+            "" if self.inference_hz is None else f" at {self.inference_hz:g} Hz"
+        )
+
+
+def run_evaluation_cell(config: StudyConfig, cell: PlannedCell) -> CellResult:
+    """Evaluate the cell's policy, trained on its task, on its eval task (another rate, another box height)."""
+    from wrench_act.scripts.demo import evaluate_policy, resolve_device
+
+    checkpoint, trained = _trained_run(config, cell.task, cell.policy)
     recipe = trained["recipe"]
-    name = f"{eval_task}_{policy}" + ("" if inference_hz is None else f"_{inference_hz:g}hz")
+    name = f"{cell.eval_task}_{cell.policy}" + ("" if cell.inference_hz is None else f"_{cell.inference_hz:g}hz")
     eval_dir = config.output_dir / "ablations" / name
     eval_dir.mkdir(parents=True, exist_ok=True)
     policy_arguments = (
         [f"--policy.n_action_steps={recipe['n_action_steps']}"]
-        if inference_hz is None
-        else [f"--policy.inference_hz={inference_hz}"]
+        if cell.inference_hz is None
+        else [f"--policy.inference_hz={cell.inference_hz}"]
     )
     t0 = time.perf_counter()
     log = evaluate_policy(
         checkpoint,
-        device=_device(scales()[config.scale]["demo"].get("device", "auto")),
-        task=eval_task,
-        action_space=POLICIES[policy][1],
+        device=resolve_device(scales()[config.scale]["demo"].get("device", "auto")),
+        task=cell.eval_task,
+        action_space=POLICIES[cell.policy][1],
         camera_size=(recipe["camera_height"], recipe["camera_width"]),
-        episodes=episodes,
+        episodes=cell.episodes,
         seed=config.eval_seed,
         eval_dir=eval_dir,
         log_path=eval_dir / "eval.log",
         policy_arguments=policy_arguments,
     )
-    meta = {"checkpoint": str(checkpoint), "trained_on": task, "wall_min": round((time.perf_counter() - t0) / 60, 1)}
-    return CellResult(eval_task, policy, _outcomes(log), inference_hz, _cell_meta(config, meta))
+    meta = {
+        "checkpoint": str(checkpoint),
+        "trained_on": cell.task,
+        "wall_min": round((time.perf_counter() - t0) / 60, 1),
+    }
+    return CellResult(cell.eval_task, cell.policy, _outcomes(log), cell.inference_hz, _cell_meta(config, meta))
 
 
-def planned_cells(config: StudyConfig, layout: StudyLayout) -> list[tuple[str, tuple]]:
-    """Every cell the asked-for stages make, as (stage, arguments of its runner), in order."""
+def planned_cells(config: StudyConfig, layout: StudyLayout) -> list[PlannedCell]:
+    """Every cell the asked-for stages make, in order."""
     scale = scales()[config.scale]
-    plan: list[tuple[str, tuple]] = []
+    plan: list[PlannedCell] = []
     if "cells" in config.stages:
-        plan += [("cells", (task, policy)) for task in config.tasks for policy in config.policies]
+        plan += [PlannedCell("cells", task, policy, task) for task in config.tasks for policy in config.policies]
     if "frequency" in config.stages and layout.frequency_task in config.tasks and "BW" in config.policies:
         task = layout.frequency_task
-        plan.append(("frequency", (task, "BW", task, scale["nominal_frequency_episodes"], layout.nominal_hz)))
-        plan += [("frequency", (task, "BW", task, scale["frequency_episodes"], hz)) for hz in layout.frequency_rates_hz]
+        rates = [(scale["nominal_frequency_episodes"], layout.nominal_hz)]
+        rates += [(scale["frequency_episodes"], hz) for hz in layout.frequency_rates_hz]
+        plan += [PlannedCell("frequency", task, "BW", task, episodes, hz) for episodes, hz in rates]
     if "box" in config.stages and layout.box_nominal_task in config.tasks:
         task, raised = layout.box_nominal_task, layout.box_raised_task
-        plan += [("box", (task, policy, raised, scale["box_episodes"], None)) for policy in config.policies]
+        plan += [PlannedCell("box", task, policy, raised, scale["box_episodes"]) for policy in config.policies]
     return plan
-
-
-def _cell_key(stage: str, arguments: tuple) -> tuple[str, str, float | None]:
-    if stage == "cells":
-        return arguments[0], arguments[1], None
-    return arguments[2], arguments[1], arguments[4]
 
 
 def study(config: StudyConfig) -> None:
     layout = StudyLayout(tasks=list(config.tasks), frequency_rates_hz=list(config.frequency_rates_hz))
     cells_dir = config.output_dir / "cells"
-    for stage, arguments in planned_cells(config, layout):
-        task, policy, inference_hz = _cell_key(stage, arguments)
-        label = f"{task} {policy}" + ("" if inference_hz is None else f" at {inference_hz:g} Hz")
-        if find(read_cells(cells_dir), task, policy, inference_hz) is not None:
-            print(f"[study] {stage}: {label} is finished, skipped", flush=True)
+    finished = read_cells(cells_dir)
+    for planned in planned_cells(config, layout):
+        if find(finished, planned.eval_task, planned.policy, planned.inference_hz) is not None:
+            print(f"[study] {planned.stage}: {planned.label} is finished, skipped", flush=True)
             continue
-        print(f"[study] {stage}: {label} ...", flush=True)
-        cell = run_cell(config, *arguments) if stage == "cells" else run_evaluation_cell(config, *arguments)
+        print(f"[study] {planned.stage}: {planned.label} ...", flush=True)
+        if planned.stage == "cells":
+            cell = run_cell(config, planned.task, planned.policy)
+        else:
+            cell = run_evaluation_cell(config, planned)
         cell.write(cells_dir)
-        print(f"[study] {stage}: {label}: {cell.successes}/{cell.trials}, {cell.meta['wall_min']} min", flush=True)
+        finished.append(cell)
+        print(
+            f"[study] {planned.stage}: {planned.label}: {cell.successes}/{cell.trials}, {cell.meta['wall_min']} min",
+            flush=True,
+        )
     if "report" in config.stages:
         path = write_report(cells_dir, config.output_dir / "report", layout)
         print(f"[study] report: {path}", flush=True)
