@@ -184,3 +184,4 @@ def test_hub_push_goes_to_the_network_boundary_and_keeps_the_dataset(tmp_path: P
     assert "pushing wrench-act-tests/push_probe to the Hugging Face hub failed" in proc.stdout
     assert "OfflineModeIsEnabled" in proc.stdout and "huggingface.co" in proc.stdout
     assert LeRobotDataset("wrench-act-tests/push_probe", root=root).num_episodes == 1
+    assert "wrench-act" in (root / "README.md").read_text()  # the card it would have pushed is on disk

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from tests.cli import BIN, default_sigint, run_cli, wait_until
+from wrench_act.dataset_card import GENERATION_FILE
 from wrench_act.features import POSE_ACTION_NAMES, WRENCH_ACTION_NAMES
-from wrench_act.scripts.generate import PROGRESS_FILE
 from wrench_act.scripts.generate_study import REPORT_FILE, format_report
 
 pytestmark = pytest.mark.slow
@@ -96,10 +96,15 @@ def test_ctrl_c_keeps_every_saved_episode_and_the_rerun_equals_an_uninterrupted_
     root = tmp_path / "interrupted"
     env = {**os.environ, "MUJOCO_GL": "egl", "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1"}
     study = subprocess.Popen(
-        [str(BIN / "wrench-act-generate-study"), *_study_args(root, 2)], env=env, stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT, text=True, start_new_session=True, preexec_fn=default_sigint,
+        [str(BIN / "wrench-act-generate-study"), *_study_args(root, 2)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+        preexec_fn=default_sigint,
     )
-    progress = [root / f"peg_insertion_{style}" / "meta" / PROGRESS_FILE for style in ("bilateral", "vr")]
+    progress = [root / f"peg_insertion_{style}" / "meta" / GENERATION_FILE for style in ("bilateral", "vr")]
     wait_until(
         lambda: any(p.exists() and json.loads(p.read_text() or "{}").get("attempts") for p in progress),
         180.0,

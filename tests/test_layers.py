@@ -35,6 +35,7 @@ LAYER = {
     "sim": 4,
     "drivers": 4,
     "fake_ur": 5,
+    "dataset_card": 5,  # the hub card of a twin dataset, from its records and the task and operator it names
     # one follower settings object, one factory per role
     "follower_settings": 6,
     "backends": 7,
@@ -102,10 +103,7 @@ def test_no_module_imports_from_a_layer_above_or_beside_it() -> None:
     ],
 )
 def test_importing_loads_no_library_the_module_does_not_need(modules: list[str], heavy: set[str]) -> None:
-    code = (
-        f"import sys\nfor m in {modules!r}: __import__(m)\n"
-        "print(sorted({m.split('.')[0] for m in sys.modules}))"
-    )
+    code = f"import sys\nfor m in {modules!r}: __import__(m)\nprint(sorted({{m.split('.')[0] for m in sys.modules}}))"
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
     assert not heavy & set(ast.literal_eval(loaded.stdout.strip()))
 

@@ -16,10 +16,9 @@ import numpy as np
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.conversion import pose_to_wrench, wrench_to_pose
+from wrench_act.dataset_card import CONVERSION_FILE, generation_record, write_card
 from wrench_act.features import POSE_ACTION_NAMES, POSE_NAMES, STATE_NAMES, TWIST_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.scripts.cli_args import dataset_dir, flag, new_dir, parse_config, positive, run
-
-CONVERSION_FILE = "wrench_act_conversion.json"
 
 
 def _space_of(names: list[str]) -> str:
@@ -98,8 +97,10 @@ def convert_dataset(
         "gains": dataclasses.asdict(gains),
         "execution_law_damping": None if law is None else dataclasses.asdict(law),
         "dt_s": 1.0 / src.meta.fps,
+        "source_generation": generation_record(src_root),
     }
     (dst_root / "meta" / CONVERSION_FILE).write_text(json.dumps(record, indent=1))
+    write_card(dst_root, dst_repo_id)
     return dst_root
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from lerobot.configs.video import VALID_VIDEO_CODECS
 
+from wrench_act.dataset_card import GENERATION_FILE, SHARDS_FILE, push_with_card, write_card
 from wrench_act.features import OBJECT_LABELS_FEATURE, ORACLE_STATE_FEATURE, oracle_state_feature
 from wrench_act.ffmpeg_log import quiet_ffmpeg_info
 from wrench_act.interrupt import DeferredInterrupt
@@ -38,9 +39,6 @@ from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
 STYLES = ("bilateral", "vr")  # bilateral: wrench actions from the leader F/T; vr: pose actions from a VR controller
 
 logger = logging.getLogger(__name__)
-PROGRESS_FILE = "wrench_act_generation.json"
-# A merged dataset's record of its shards: seeds and attempts of each.
-SHARDS_FILE = "wrench_act_shards.json"
 # Shard k of a sharded generation draws its scenes from seed + k * SHARD_SEED_STRIDE on: disjoint from the other
 # shards' as long as no shard needs this many attempts.
 SHARD_SEED_STRIDE = 10_000
@@ -55,7 +53,7 @@ class GenerateConfig:
     # Dataset repo id, e.g. local/peg_insertion_bilateral.
     repo_id: str
     # Dataset directory: created, or resumed when an earlier run of this command made it.
-    root: Path = flag(check=output_dir(f"meta/{PROGRESS_FILE}"))
+    root: Path = flag(check=output_dir(f"meta/{GENERATION_FILE}"))
     task: str = flag("peg_insertion", check=one_of(sorted(OPERATORS)))
     # "bilateral" (wrench actions, ur5e_bilateral_leader) or "vr" (pose actions, ur5e_vr_pose).
     style: str = flag("bilateral", check=one_of(STYLES))
@@ -115,7 +113,7 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     encoder = RGBEncoderConfig(vcodec=cfg.vcodec)
-    progress = cfg.root / "meta" / PROGRESS_FILE
+    progress = cfg.root / "meta" / GENERATION_FILE
     if progress.exists():
         state = json.loads(progress.read_text())
         wanted = {
@@ -236,7 +234,7 @@ def generate(cfg: GenerateConfig) -> Path:
     else:
         teleop = UR5eVRPose(UR5eVRPoseConfig(task=cfg.task, seed=cfg.seed, twin_id=twin_id))
     dataset, state = _open_dataset(cfg, robot)
-    progress_path = cfg.root / "meta" / PROGRESS_FILE
+    progress_path = cfg.root / "meta" / GENERATION_FILE
     progress_path.write_text(json.dumps(state, indent=1))  # from now on the folder is ours, and resumable
     teleop.connect()
     robot.connect()
@@ -268,14 +266,9 @@ def generate(cfg: GenerateConfig) -> Path:
             dataset.finalize()
             robot.disconnect()
             teleop.disconnect()
+    write_card(cfg.root, cfg.repo_id)
     if cfg.push_to_hub:
-        try:
-            dataset.push_to_hub(private=cfg.private)
-        except Exception as e:
-            raise RuntimeError(
-                f"pushing {cfg.repo_id} to the Hugging Face hub failed ({type(e).__name__}: {e}); "
-                f"the dataset is complete on disk at {cfg.root}, push it again later"
-            ) from e
+        push_with_card(dataset, private=cfg.private)
     return cfg.root
 
 
@@ -326,10 +319,11 @@ def generate_sharded(cfg: GenerateConfig, shards: int, work_dir: Path) -> Path:
     quiet_ffmpeg_info()  # the merge remuxes every video
     aggregate_datasets([p.repo_id for p in parts], cfg.repo_id, roots=[p.root for p in parts], aggr_root=merging)
     record = [
-        {"repo_id": p.repo_id, "seed": p.seed, **json.loads((p.root / "meta" / PROGRESS_FILE).read_text())}
+        {"repo_id": p.repo_id, "seed": p.seed, **json.loads((p.root / "meta" / GENERATION_FILE).read_text())}
         for p in parts
     ]
     (merging / "meta" / SHARDS_FILE).write_text(json.dumps(record, indent=1))
+    write_card(merging, cfg.repo_id)
     cfg.root.parent.mkdir(parents=True, exist_ok=True)
     if cfg.root.exists():
         cfg.root.rmdir()  # empty: a non-empty root is refused above or by the command's argument check

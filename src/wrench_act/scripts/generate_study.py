@@ -24,9 +24,10 @@ from pathlib import Path
 
 from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
+from wrench_act.dataset_card import GENERATION_FILE, push_with_card
 from wrench_act.scripts.cli_args import flag, non_negative, one_of, output_dir, parse_config, positive
 from wrench_act.scripts.convert import convert_dataset
-from wrench_act.scripts.generate import PROGRESS_FILE, STYLES, VIDEO_CODECS, GenerateConfig, generate
+from wrench_act.scripts.generate import STYLES, VIDEO_CODECS, GenerateConfig, generate
 from wrench_act.scripts.worker_pool import worker_pool
 from wrench_act.sim.tasks import TASKS, TRAINING_TASKS
 
@@ -53,7 +54,7 @@ class StudyDataConfig:
     vcodec: str = flag(GenerateConfig.vcodec, check=one_of(VIDEO_CODECS))
     # Also convert every dataset to the other action space.
     convert: bool = False
-    # Push each dataset once it is complete.
+    # Push each dataset, with its card, once it is complete (and each conversion once converted).
     push_to_hub: bool = False
     private: bool = False
 
@@ -64,7 +65,7 @@ def dataset_name(task: str, style: str) -> str:
 
 
 def _attempts(root: Path) -> list[dict]:
-    progress = root / "meta" / PROGRESS_FILE
+    progress = root / "meta" / GENERATION_FILE
     return json.loads(progress.read_text())["attempts"] if progress.exists() else []
 
 
@@ -122,9 +123,9 @@ def converted_name(task: str, style: str) -> str:
     return f"{task}_{style}_{'pose' if style == 'bilateral' else 'wrench'}"
 
 
-def convert_one(record: dict, study_root: Path, repo_prefix: str) -> dict:
+def convert_one(record: dict, study_root: Path, repo_prefix: str, push: bool = False, private: bool = False) -> dict:
     """Convert one generated dataset to the other action space with the default impedance and law gains,
-    unless a conversion of all its episodes exists."""
+    unless a conversion of all its episodes exists; `push`: then push it to the hub with its card."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     name = converted_name(record["task"], record["style"])
@@ -139,6 +140,9 @@ def convert_one(record: dict, study_root: Path, repo_prefix: str) -> dict:
             record["repo_id"], Path(record["root"]), dst_repo_id, dst_root, ImpedanceGains(), WrenchLawGains()
         )
         converted = True
+    if push:
+        dataset = LeRobotDataset(dst_repo_id, root=dst_root)
+        push_with_card(dataset, private=private)
     return {
         "source_repo_id": record["repo_id"],
         "repo_id": dst_repo_id,
@@ -194,7 +198,9 @@ def generate_study(args: StudyDataConfig) -> dict:
                 )
             conversions = []
             if args.convert:
-                jobs = [submit(convert_one, r, args.root, args.repo_prefix) for r in records]
+                jobs = [
+                    submit(convert_one, r, args.root, args.repo_prefix, args.push_to_hub, args.private) for r in records
+                ]
                 conversions = [job.result() for job in jobs]
     except KeyboardInterrupt:
         for cfg in configs:
