@@ -69,6 +69,25 @@ def test_env_episode_log_records_success_and_99th_percentile_contact_force(tmp_p
     assert record["max_force_n"] > 1.5 * record["p99_force_n"]
 
 
+def test_a_batch_runs_each_seeded_episode_once_and_no_unseeded_episode_after_it(tmp_path) -> None:
+    """lerobot-eval steps a batch until its slowest episode ends: a finished sub-env stays frozen (no autoreset
+    into an unseeded episode that would land in the episode log) until the next rollout's reset."""
+    from lerobot.envs.utils import NEW_ROLLOUT_OPTION
+
+    log = tmp_path / "episodes.jsonl"
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W, episode_length=3, episode_log=str(log))
+    vec = cfg.create_envs(2)["wrench_act_sim"][0]
+    hold = np.zeros((2, 7))
+    try:
+        for seeds in ([7, 8], [9, 10]):
+            vec.reset(seed=seeds, options={NEW_ROLLOUT_OPTION: True})
+            for _ in range(8):  # past two episode lengths
+                vec.step(hold)
+    finally:
+        vec.close()
+    assert [json.loads(line)["seed"] for line in log.read_text().splitlines()] == [7, 8, 9, 10]
+
+
 def test_env_rejects_actions_of_the_wrong_size() -> None:
     cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W)
     vec = cfg.create_envs(1)["wrench_act_sim"][0]

@@ -112,6 +112,27 @@ def test_lerobot_eval_takes_the_inference_rate_and_latency_knobs_for_a_trained_c
     assert saved.get("inference_hz") is None and saved.get("inference_latency_s", 0.0) == 0.0
 
 
+def test_vectorised_lerobot_eval_runs_every_scene_once_in_processes_side_by_side(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    """`--eval.batch_size=2` with LeRobot's async vector env: 3 scenes in two batches, each scene's record once."""
+    from wrench_act.scripts.demo import read_episode_log
+
+    log = tmp_path / "episodes.jsonl"
+    proc = run_cli(
+        "lerobot-eval", f"--policy.path={checkpoint}", "--policy.device=cpu", "--env.type=wrench_act_sim",
+        "--env.task=peg_insertion", f"--env.camera_height={H}", f"--env.camera_width={W}", "--env.episode_length=25",
+        f"--env.episode_log={log}", "--eval.n_episodes=3", "--eval.batch_size=2", "--eval.use_async_envs=true",
+        "--seed=100", f"--output_dir={tmp_path / 'eval'}",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert json.loads((tmp_path / "eval" / "eval_info.json").read_text())["overall"]["n_episodes"] == 3
+    logged = [json.loads(line)["seed"] for line in log.read_text().splitlines()]
+    assert sorted(logged) == [100, 101, 102, 103]  # the last batch's second scene runs too; lerobot-eval drops it
+    assert [e["seed"] for e in read_episode_log(log, 100, 3)] == [100, 101, 102]
+    assert all(e["steps"] == 25 for e in read_episode_log(log, 100, 3))
+
+
 def _rollout(checkpoint: Path):
     """Stock lerobot-rollout of the checkpoint on the follower twin for 1 s at 50 Hz."""
     return run_cli(

@@ -77,9 +77,13 @@ class WrenchActSimEnvConfig(FollowerSettings, EnvConfig):
         return {"config": self}
 
     def create_envs(self, n_envs: int, use_async_envs: bool = False) -> dict[str, dict[int, gym.vector.VectorEnv]]:
+        from lerobot.envs.utils import freeze_after_episode_end
+
         from wrench_act.envs.wrench_act_sim import make_wrench_act_sim_env
 
-        fns = [lambda: make_wrench_act_sim_env(self) for _ in range(n_envs)]
+        # LeRobot's rollout steps a batch until its slowest episode ends; a sub-env whose episode has ended is
+        # frozen (LeRobot's wrapper) instead of auto-resetting into an unseeded episode nobody counts.
+        fns = [freeze_after_episode_end(lambda: make_wrench_act_sim_env(self)) for _ in range(n_envs)]
         if use_async_envs and n_envs > 1:
             vec = gym.vector.AsyncVectorEnv(
                 fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, context="forkserver"

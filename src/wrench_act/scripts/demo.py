@@ -141,6 +141,8 @@ class DemoConfig:
     # auto: cuda if present.
     device: str = flag("auto", check=one_of(("auto", "cpu", "cuda", "mps")))
     eval_episodes: int | None = flag(None, check=unless_none(positive))
+    # Evaluation episodes run side by side, one process each (LeRobot's async vector env, `--eval.batch_size`).
+    eval_batch_size: int = flag(1, check=positive)
     # Evaluation scenes, never seen in training.
     eval_seed: int = flag(100_000, check=non_negative)
     # Actions executed per inference at evaluation; 1 re-infers every 20 ms step, as in the paper.
@@ -289,7 +291,7 @@ def demo(args: DemoConfig) -> None:
 
     t = time.perf_counter()
     print(f"[4/4] evaluating {args.eval_episodes} episodes with lerobot-eval at 50 Hz ...", flush=True)
-    evaluate_policy(
+    episodes = evaluate_policy(
         checkpoint,
         device=device,
         task=args.task,
@@ -300,9 +302,10 @@ def demo(args: DemoConfig) -> None:
         eval_dir=eval_dir,
         log_path=out / "eval.log",
         policy_arguments=[f"--policy.n_action_steps={args.n_action_steps}"],
+        batch_size=args.eval_batch_size,
     )
     timings["eval_s"] = time.perf_counter() - t
-    result = measured_result(out, episode_log, timings, args)
+    result = measured_result(out, episodes, timings, args)
     report = summarize(result, out, dataset_root, checkpoint, eval_dir, episode_log, args)
     (out / "result.json").write_text(json.dumps(result, indent=1) + "\n")
     if args.results_dir is not None:
@@ -322,9 +325,11 @@ def evaluate_policy(
     eval_dir: Path,
     log_path: Path,
     policy_arguments: tuple[str, ...] | list[str] = (),
+    batch_size: int = 1,
 ) -> list[dict]:
-    """Stock `lerobot-eval` of `checkpoint` on `wrench_act_sim` at 50 Hz, scenes from `seed`; returns the env's
-    episode log (`<eval_dir>/episodes.jsonl`: seed, success, p99 contact force per episode)."""
+    """Stock `lerobot-eval` of `checkpoint` on `wrench_act_sim` at 50 Hz on the scenes `seed` .. `seed + episodes
+    - 1`, `batch_size` at a time (LeRobot's async vector env, one process each); returns the env's episode log
+    (`<eval_dir>/episodes.jsonl`: seed, success, p99 contact force per episode), one record per scene."""
     episode_log = eval_dir / "episodes.jsonl"
     if episode_log.exists():
         episode_log.unlink()
@@ -341,13 +346,30 @@ def evaluate_policy(
             f"--env.camera_width={camera_size[1]}",
             f"--env.episode_log={episode_log}",
             f"--eval.n_episodes={episodes}",
-            "--eval.batch_size=1",
+            f"--eval.batch_size={batch_size}",
+            f"--eval.use_async_envs={str(batch_size > 1).lower()}",
             f"--seed={seed}",
             f"--output_dir={eval_dir}",
         ],
         log_path,
     )
-    return [json.loads(line) for line in episode_log.read_text().splitlines() if line.strip()]
+    return read_episode_log(episode_log, seed, episodes)
+
+
+def read_episode_log(path: Path, first_seed: int, episodes: int) -> list[dict]:
+    """The records of the scenes `first_seed` .. `first_seed + episodes - 1` in `path`, in seed order. A last
+    batch larger than the episodes left runs scenes past the last one, which lerobot-eval does not count: neither
+    do we."""
+    by_seed = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            record = json.loads(line)
+            by_seed.setdefault(int(record["seed"]), record)
+    wanted = range(first_seed, first_seed + episodes)
+    missing = [seed for seed in wanted if seed not in by_seed]
+    if missing:
+        raise RuntimeError(f"{path} has no record of the evaluation scenes {missing}")
+    return [by_seed[seed] for seed in wanted]
 
 
 def _converted_stage(args: DemoConfig, out: Path, repo_id: str, dataset_root: Path) -> tuple[str, Path]:
@@ -425,14 +447,13 @@ def _brief(report: dict) -> dict:
     return {k: report[k] for k in keys if k in report}
 
 
-def measured_result(out: Path, episode_log: Path, timings: dict[str, float], args: DemoConfig) -> dict:
+def measured_result(out: Path, episodes: list[dict], timings: dict[str, float], args: DemoConfig) -> dict:
     """What this run measured and how: recipe, seeds, wall times, success with its 95 % Wilson interval, the
     median per-episode 99th-percentile contact force [N], per-episode outcomes, commit and versions."""
     import numpy as np
 
     from wrench_act.provenance import provenance
 
-    episodes = [json.loads(line) for line in episode_log.read_text().splitlines() if line.strip()]
     n = len(episodes)
     successes = sum(bool(e["success"]) for e in episodes)
     lo, hi = wilson_interval(successes, n)

@@ -54,6 +54,8 @@ class StudyConfig:
     gen_jobs: int = flag(2, check=positive)
     # Evaluation scenes start here, never seen in training (the demo refuses overlapping seeds).
     eval_seed: int = 100_000
+    # Evaluation episodes run side by side, one process each (LeRobot's async vector env).
+    eval_batch_size: int = flag(1, check=positive)
 
 
 def _demo_arguments(config: StudyConfig, task: str, policy: str) -> list[str]:
@@ -69,6 +71,7 @@ def _demo_arguments(config: StudyConfig, task: str, policy: str) -> list[str]:
         f"--action_space={action_space}",
         f"--gen_jobs={config.gen_jobs}",
         f"--eval_seed={config.eval_seed}",
+        f"--eval_batch_size={config.eval_batch_size}",
         *(f"--{name}={value}" for name, value in settings.items()),
     ]
 
@@ -151,6 +154,7 @@ def run_evaluation_cell(config: StudyConfig, cell: PlannedCell) -> CellResult:
         eval_dir=eval_dir,
         log_path=eval_dir / "eval.log",
         policy_arguments=policy_arguments,
+        batch_size=config.eval_batch_size,
     )
     meta = {
         "checkpoint": str(checkpoint),
