@@ -75,6 +75,24 @@ def _run(cmd: list[str], log_path: Path) -> None:
         raise RuntimeError(f"{Path(cmd[0]).name} failed (exit {proc.returncode}); log {log_path}:\n{tail}")
 
 
+def train_command(processes: int) -> list[str]:
+    """The command that starts stock `lerobot-train` in `processes` data-parallel processes: itself for one,
+    `accelerate launch --multi_gpu` for more (one process per GPU; on a CPU-only machine, with
+    `--policy.device=cpu`, LeRobot's Accelerator runs them on the gloo backend), rendezvous on loopback."""
+    if processes == 1:
+        return [str(BIN / "lerobot-train")]
+    import socket
+
+    with socket.socket() as probe:  # a free port for the processes' rendezvous
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    return [
+        str(BIN / "accelerate"), "launch", "--multi_gpu", f"--num_processes={processes}", "--num_machines=1",
+        "--mixed_precision=no", "--dynamo_backend=no", "--main_process_ip=127.0.0.1", f"--main_process_port={port}",
+        str(BIN / "lerobot-train"),
+    ]  # fmt: skip
+
+
 def resolve_device(requested: str) -> str:
     """`requested`, or for "auto" the GPU when torch sees one, else the CPU."""
     if requested != "auto":
@@ -140,6 +158,9 @@ class DemoConfig:
     batch_size: int | None = flag(None, check=unless_none(positive))
     # auto: cuda if present.
     device: str = flag("auto", check=one_of(("auto", "cpu", "cuda", "mps")))
+    # Data-parallel training processes (one per GPU; gloo processes on a CPU), through `accelerate launch`. The
+    # recipe's batch is split across them, so the effective batch and the steps stay the recipe's.
+    train_processes: int = flag(1, check=positive)
     eval_episodes: int | None = flag(None, check=unless_none(positive))
     # Evaluation episodes run side by side, one process each (LeRobot's async vector env, `--eval.batch_size`).
     eval_batch_size: int = flag(1, check=positive)
@@ -191,6 +212,11 @@ class DemoConfig:
         if self.n_action_steps > chunk_size:
             raise ValueError(
                 f"argument --n_action_steps: {self.n_action_steps} exceeds the policy's chunk_size ({chunk_size})"
+            )
+        if self.batch_size % self.train_processes:
+            raise ValueError(
+                f"argument --train_processes: the batch of {self.batch_size} does not split into "
+                f"{self.train_processes} equal per-process batches"
             )
 
 
@@ -272,13 +298,13 @@ def demo(args: DemoConfig) -> None:
         )
         _run(
             [
-                str(BIN / "lerobot-train"),
+                *train_command(args.train_processes),
                 f"--config_path={args.train_config}",
                 f"--dataset.repo_id={train_repo_id}",
                 f"--dataset.root={train_root}",
                 f"--steps={args.train_steps}",
                 f"--save_freq={args.train_steps}",
-                f"--batch_size={args.batch_size}",
+                f"--batch_size={args.batch_size // args.train_processes}",  # per process: the recipe's in all
                 f"--policy.device={device}",
                 f"--output_dir={train_dir}",
                 f"--policy.action_names={json.dumps(list(action_names(action_space)))}",

@@ -56,6 +56,8 @@ class StudyConfig:
     eval_seed: int = 100_000
     # Evaluation episodes run side by side, one process each (LeRobot's async vector env).
     eval_batch_size: int = flag(1, check=positive)
+    # Data-parallel training processes per cell (GPUs), through `accelerate launch`; the batch stays the scale's.
+    train_processes: int = flag(1, check=positive)
 
 
 def _demo_arguments(config: StudyConfig, task: str, policy: str) -> list[str]:
@@ -72,6 +74,7 @@ def _demo_arguments(config: StudyConfig, task: str, policy: str) -> list[str]:
         f"--gen_jobs={config.gen_jobs}",
         f"--eval_seed={config.eval_seed}",
         f"--eval_batch_size={config.eval_batch_size}",
+        f"--train_processes={config.train_processes}",
         *(f"--{name}={value}" for name, value in settings.items()),
     ]
 
