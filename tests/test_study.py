@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from tests.cli import run_cli
-from wrench_act.scripts.study import StudyConfig, planned_cells
+from wrench_act.scripts.study import StudyConfig, planned_cells, waves
+from wrench_act.study.cells import POLICIES
 from wrench_act.study.report import StudyLayout
 
 
@@ -20,6 +21,16 @@ def test_the_full_study_plans_every_cell_of_the_paper_once() -> None:
     assert [cell.inference_hz for cell in frequency] == [50.0, 30.0, 15.0, 5.0, 1.0]
     assert [cell.episodes for cell in frequency] == [50, 25, 25, 25, 25]  # the paper's rollouts per rate
     assert {cell.eval_task for cell in plan if cell.stage == "box"} == {"pen_writing_raised"}
+
+
+def test_jobs_run_in_waves_that_never_share_a_dataset_and_ablations_come_after_their_policies() -> None:
+    plan = planned_cells(StudyConfig(), StudyLayout())
+    first, second, ablations = waves(plan)
+    for wave in (first, second):
+        datasets = [(cell.task, POLICIES[cell.policy][0]) for cell in wave]
+        assert len(datasets) == len(set(datasets))  # two jobs never generate the same demonstrations
+    assert len(first) == 10 and len(second) == 10  # one cell per task and interface makes its dataset
+    assert {cell.stage for cell in ablations} == {"frequency", "box"} and len(ablations) == 9
 
 
 def test_an_ablation_whose_task_is_not_in_the_study_is_not_planned() -> None:
@@ -35,8 +46,10 @@ def test_smoke_study_trains_evaluates_reports_and_resumes(tmp_path: Path) -> Non
         f"--output_dir={out}", "--scale=smoke", "--tasks=[connector_insertion]", "--policies=[BW,BP]",
         "--stages=[cells,frequency,report]", "--frequency_rates_hz=[1]",
     ]  # fmt: skip
-    first = run_cli("wrench-act-study", *arguments)
+    # As submitit jobs on this machine (the SLURM path's engine, its local executor), two at a time.
+    first = run_cli("wrench-act-study", *arguments, "--executor=local", "--max_parallel_jobs=2", "--job_gpus=0")
     assert first.returncode == 0, first.stdout[-3000:]
+    assert first.stdout.count(": job ") == 4 and list((out / "jobs").glob("*_log.out"))
     cells = sorted(p.name for p in (out / "cells").glob("*.json"))
     assert cells == sorted(
         ["connector_insertion__BW.json", "connector_insertion__BP.json"]

@@ -13,6 +13,10 @@ Stages (`--stages`, all by default, in this order):
 A finished cell leaves `cells/<task>__<policy>[__<hz>hz].json` (its rollouts, the scale and the commit); a rerun
 skips every cell whose file exists, so a run stopped anywhere goes on where it stopped. Scales are data
 (`configs/study_scales.json`): `smoke` for tests, `cpu` (the recipes), `paper` (150,000 steps at batch 32, GPU).
+
+`--executor local` runs the cells as jobs side by side on this machine and `--executor slurm` as SLURM jobs, both
+through submitit, in waves (the cells that generate each dataset, the cells that share it, the ablations);
+`--train_processes` trains each cell on several GPUs through `accelerate launch`. The report is the same.
 """
 
 import json
@@ -21,13 +25,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from wrench_act.package_files import packaged_config
-from wrench_act.scripts.cli_args import flag, one_of, parse_config, positive, run
+from wrench_act.scripts.cli_args import flag, non_negative, one_of, parse_config, positive, run
 from wrench_act.sim.tasks import TRAINING_TASKS
-from wrench_act.study.cells import POLICIES, CellResult, EpisodeOutcome, find, read_cells
+from wrench_act.study.cells import POLICIES, CellResult, EpisodeOutcome, find, read_cell, read_cells
 from wrench_act.study.report import StudyLayout, write_report
 
 SCALES_FILE = "study_scales.json"
 STAGES = ("cells", "frequency", "box", "report")
+EXECUTORS = ("inline", "local", "slurm")
 
 
 def scales() -> dict[str, dict]:
@@ -58,6 +63,19 @@ class StudyConfig:
     eval_batch_size: int = flag(1, check=positive)
     # Data-parallel training processes per cell (GPUs), through `accelerate launch`; the batch stays the scale's.
     train_processes: int = flag(1, check=positive)
+    # Where the cells run: inline (in this process, one after another), local (jobs side by side on this machine,
+    # submitit's LocalExecutor) or slurm (SLURM jobs through submitit). Jobs run in waves: the cells that make
+    # each dataset, then the cells that share it, then the ablations of the trained policies.
+    executor: str = flag("inline", check=one_of(EXECUTORS))
+    # Jobs running at once (local: side by side; slurm: the job array's parallelism).
+    max_parallel_jobs: int = flag(2, check=positive)
+    # Per job (local and slurm): time limit (min), CPUs, GPUs and memory (GB); the SLURM partition (None: the
+    # cluster's default).
+    job_timeout_min: int = flag(720, check=positive)
+    job_cpus: int = flag(8, check=positive)
+    job_gpus: int = flag(1, check=non_negative)
+    job_mem_gb: int = flag(64, check=positive)
+    slurm_partition: str | None = None
 
 
 def _demo_arguments(config: StudyConfig, task: str, policy: str) -> list[str]:
@@ -184,25 +202,97 @@ def planned_cells(config: StudyConfig, layout: StudyLayout) -> list[PlannedCell]
     return plan
 
 
+def run_planned_cell(config: StudyConfig, planned: PlannedCell) -> Path:
+    """Run one cell of the plan and write its file; returns the file (a job's whole work, picklable)."""
+    if planned.stage == "cells":
+        cell = run_cell(config, planned.task, planned.policy)
+    else:
+        cell = run_evaluation_cell(config, planned)
+    return cell.write(config.output_dir / "cells")
+
+
+def waves(plan: list[PlannedCell]) -> list[list[PlannedCell]]:
+    """The plan in waves whose cells can run side by side: first one cell per dataset (it generates the task's
+    demonstrations of its interface), then the cells that reuse those datasets, then the ablations, which
+    evaluate policies the cells trained."""
+    first, second, ablations, datasets = [], [], [], set()
+    for planned in plan:
+        if planned.stage != "cells":
+            ablations.append(planned)
+            continue
+        dataset = (planned.task, POLICIES[planned.policy][0])
+        (second if dataset in datasets else first).append(planned)
+        datasets.add(dataset)
+    return [wave for wave in (first, second, ablations) if wave]
+
+
+def _executor(config: StudyConfig):
+    """The submitit executor of `--executor local|slurm`, its jobs' logs under `<output_dir>/jobs`."""
+    try:
+        import submitit
+    except ModuleNotFoundError:
+        raise ValueError(
+            f"argument --executor: {config.executor} runs the cells through submitit; "
+            "pip install 'lerobot_robot_wrench_act[cluster]'"
+        ) from None
+    executor = submitit.AutoExecutor(folder=config.output_dir / "jobs", cluster=config.executor)
+    executor.update_parameters(
+        name="wrench-act-study", timeout_min=config.job_timeout_min, cpus_per_task=config.job_cpus,
+        gpus_per_node=config.job_gpus, mem_gb=config.job_mem_gb,
+    )  # fmt: skip
+    if config.executor == "slurm":
+        executor.update_parameters(slurm_array_parallelism=config.max_parallel_jobs)
+        if config.slurm_partition:
+            executor.update_parameters(slurm_partition=config.slurm_partition)
+    return executor
+
+
+def _run_wave(config: StudyConfig, wave: list[PlannedCell], executor) -> None:
+    """Run one wave's cells: inline one after another, or as jobs (at most `max_parallel_jobs` at a time on this
+    machine); a failed job fails the study after the others of its wave have finished (their files are kept)."""
+    if executor is None:
+        for planned in wave:
+            print(f"[study] {planned.stage}: {planned.label} ...", flush=True)
+            _report_cell(planned, run_planned_cell(config, planned))
+        return
+    batch = len(wave) if config.executor == "slurm" else config.max_parallel_jobs
+    failed = []
+    for start in range(0, len(wave), batch):
+        group = wave[start : start + batch]
+        with executor.batch():
+            jobs = [executor.submit(run_planned_cell, config, planned) for planned in group]
+        for planned, job in zip(group, jobs, strict=True):
+            print(f"[study] {planned.stage}: {planned.label}: job {job.job_id} ...", flush=True)
+        for planned, job in zip(group, jobs, strict=True):
+            try:
+                _report_cell(planned, job.result())
+            except Exception as e:  # submitit re-raises the job's error with its traceback
+                failed.append(f"{planned.label} (job {job.job_id}, logs {job.paths.stdout}): {e}")
+    if failed:
+        raise RuntimeError("cells failed; rerun the command to retry them:\n" + "\n".join(failed))
+
+
+def _report_cell(planned: PlannedCell, path: Path) -> None:
+    cell = read_cell(path)
+    print(
+        f"[study] {planned.stage}: {planned.label}: {cell.successes}/{cell.trials}, {cell.meta['wall_min']} min",
+        flush=True,
+    )
+
+
 def study(config: StudyConfig) -> None:
     layout = StudyLayout(tasks=list(config.tasks), frequency_rates_hz=list(config.frequency_rates_hz))
     cells_dir = config.output_dir / "cells"
     finished = read_cells(cells_dir)
+    todo = []
     for planned in planned_cells(config, layout):
         if find(finished, planned.eval_task, planned.policy, planned.inference_hz) is not None:
             print(f"[study] {planned.stage}: {planned.label} is finished, skipped", flush=True)
-            continue
-        print(f"[study] {planned.stage}: {planned.label} ...", flush=True)
-        if planned.stage == "cells":
-            cell = run_cell(config, planned.task, planned.policy)
         else:
-            cell = run_evaluation_cell(config, planned)
-        cell.write(cells_dir)
-        finished.append(cell)
-        print(
-            f"[study] {planned.stage}: {planned.label}: {cell.successes}/{cell.trials}, {cell.meta['wall_min']} min",
-            flush=True,
-        )
+            todo.append(planned)
+    executor = None if config.executor == "inline" or not todo else _executor(config)
+    for wave in waves(todo):
+        _run_wave(config, wave, executor)
     if "report" in config.stages:
         path = write_report(cells_dir, config.output_dir / "report", layout)
         print(f"[study] report: {path}", flush=True)

@@ -60,9 +60,14 @@ class CellResult:
         return path
 
 
+def read_cell(path: Path) -> CellResult:
+    """The cell in the file `path` (written by `CellResult.write`)."""
+    return CellResult(**json.loads(Path(path).read_text()))
+
+
 def read_cells(directory: Path) -> list[CellResult]:
     """Every finished cell under `directory` (files written by `CellResult.write`)."""
-    return [CellResult(**json.loads(p.read_text())) for p in sorted(Path(directory).glob("*__*.json"))]
+    return [read_cell(p) for p in sorted(Path(directory).glob("*__*.json"))]
 
 
 def find(cells: list[CellResult], task: str, policy: str, inference_hz: float | None = None) -> CellResult | None:
