@@ -36,7 +36,7 @@ from wrench_act.fake_ur.rtde_outputs import (
 from wrench_act.fake_ur.rtde_protocol import REGISTER_COUNT
 from wrench_act.fake_ur.tcp_frame import TcpShift
 from wrench_act.sim.config_twin import TwinConfig
-from wrench_act.sim.twin import Ur5eTwin
+from wrench_act.sim.twin import ARM_JOINTS, Ur5eTwin
 from wrench_act.spatial import matrix_to_rotvec, transport_wrench
 
 logger = logging.getLogger(__name__)
@@ -71,6 +71,13 @@ class FakeURSettings:
     tool_force_limit_n: float = 150.0
     tool_speed_limit_m_s: float = 1.5
     safety_limit_hold_s: float = 0.008
+    # Joint limits (UR's joint position and joint speed limits): a joint whose stopping position (decelerating at
+    # `joint_stop_deceleration_rad_s2`) comes closer than the margin to the end of its range in the twin model
+    # (rad; the range stands for the limits an integrator configures inside the mechanical one), or that turns
+    # faster than the speed limit (rad/s; 191 deg/s, the factory default), protective-stops the arm.
+    joint_position_margin_rad: float = float(np.deg2rad(5.0))
+    joint_stop_deceleration_rad_s2: float = 10.0
+    joint_speed_limit_rad_s: float = float(np.deg2rad(191.0))
 
 
 @dataclass
@@ -110,7 +117,10 @@ class FakeURController:
         self.cycles = 0
         self.overrun_cycles = 0
         self.motion = ArmMotion(self.twin, self.settings.motion, self._log_event)
-        self._force_watch, self._speed_watch = _LimitWatch(), _LimitWatch()
+        self._force_watch, self._speed_watch, self._joint_speed_watch = _LimitWatch(), _LimitWatch(), _LimitWatch()
+        lo_rad, hi_rad = self.twin.joint_range_rad()
+        margin_rad = self.settings.joint_position_margin_rad
+        self._joint_lo_rad, self._joint_hi_rad = lo_rad + margin_rad, hi_rad - margin_rad
         self._watchdog_period_s: float | None = None
         self._last_kick_s = 0.0  # monotonic wall time of the latest write to the watchdog register (s)
         self._publishers: list[Callable[[], None]] = []
@@ -187,19 +197,36 @@ class FakeURController:
         self._check_safety_limits()
 
     def _check_safety_limits(self) -> None:
-        """The controller's safety system: a tool force or speed above its limit is a protective stop (UR's C153
-        force and C159 speed violations), from the external force on the tool (payload-compensated, not zeroed by
-        zero_ftsensor) and the TCP speed."""
+        """The controller's safety system: a tool force or speed above its limit (UR's C153 force and C159 speed
+        violations, from the external force on the tool, payload-compensated and not zeroed by zero_ftsensor, and
+        the TCP speed), a joint at the end of its range or a joint faster than the joint speed limit is a
+        protective stop."""
         s, twin, dt = self.settings, self.twin, self.settings.cycle_s
         if self.safety_mode != SAFETY_MODE_NORMAL:
-            self._force_watch.above_s = self._speed_watch.above_s = 0.0
+            self._force_watch.above_s = self._speed_watch.above_s = self._joint_speed_watch.above_s = 0.0
             return
         force_n = float(np.linalg.norm((twin.measured_wrench + twin.ft_bias)[:3]))
         speed_m_s = float(np.linalg.norm(twin.tcp_twist()[:3]))
+        q_rad, qd_rad_s = twin.joint_positions(), twin.joint_velocities()
+        stopping_rad = q_rad + qd_rad_s * np.abs(qd_rad_s) / (2.0 * s.joint_stop_deceleration_rad_s2)
+        beyond = np.flatnonzero((stopping_rad < self._joint_lo_rad) | (stopping_rad > self._joint_hi_rad))
+        qd_rad_s = np.abs(qd_rad_s)
+        fastest = int(np.argmax(qd_rad_s))
         if self._force_watch.update(force_n, s.tool_force_limit_n, dt) >= s.safety_limit_hold_s:
             self.protective_stop(f"tool force {force_n:.0f} N above the safety limit {s.tool_force_limit_n:.0f} N")
         elif self._speed_watch.update(speed_m_s, s.tool_speed_limit_m_s, dt) >= s.safety_limit_hold_s:
             self.protective_stop(f"tool speed {speed_m_s:.2f} m/s above the safety limit {s.tool_speed_limit_m_s} m/s")
+        elif beyond.size:
+            j = int(beyond[0])
+            self.protective_stop(
+                f"joint {ARM_JOINTS[j]} at {q_rad[j]:.3f} rad would stop beyond its position limits "
+                f"[{self._joint_lo_rad[j]:.3f}, {self._joint_hi_rad[j]:.3f}] rad"
+            )
+        elif self._joint_speed_watch.update(qd_rad_s[fastest], s.joint_speed_limit_rad_s, dt) >= s.safety_limit_hold_s:
+            self.protective_stop(
+                f"joint {ARM_JOINTS[fastest]} at {qd_rad_s[fastest]:.2f} rad/s above the joint speed limit "
+                f"{s.joint_speed_limit_rad_s:.2f} rad/s"
+            )
 
     # ------------------------------------------------------------------------------------------------ inputs
     def write_inputs(self, values: dict[str, object]) -> None:

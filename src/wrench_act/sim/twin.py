@@ -281,6 +281,10 @@ class Ur5eTwin:
         """The six arm joint angles (rad)."""
         return self.data.qpos[self._qpos_adr].copy()
 
+    def joint_range_rad(self) -> tuple[np.ndarray, np.ndarray]:
+        """The six arm joints' lower and upper position limits in the model (rad)."""
+        return self._q_lo.copy(), self._q_hi.copy()
+
     def joint_velocities(self) -> np.ndarray:
         """The six arm joint velocities (rad/s)."""
         return self.data.qvel[self._dof_adr].copy()
