@@ -16,6 +16,7 @@ from wrench_act.policies.wrench_act.backbone_pretraining import (
     LocalisationFrames,
     pretrain_backbone,
     relative_object_positions,
+    rms_by_distance_mm,
 )
 
 H, W = 32, 48
@@ -58,6 +59,23 @@ def test_pretraining_with_the_same_seed_gives_the_same_weights_whatever_the_call
     for name in first:
         assert torch.equal(first[name], second[name]), name
     assert not all(torch.equal(first[n], other_seed[n]) for n in first), "the seed must matter"
+
+
+def test_the_report_splits_the_heldout_error_by_the_objects_distance_from_the_tcp() -> None:
+    """A camera that places an object to 1 mm when the arm is over it and to 4 mm from afar: the bands say so,
+    where one RMS over the whole episode would say 2.9 mm."""
+    targets = np.array([[0.005, 0.0, -0.1]] * 4 + [[0.05, 0.0, -0.1]] * 4, dtype=np.float32)
+    errors = np.array([[0.001, -0.001, 0.001]] * 4 + [[0.004, 0.004, -0.004]] * 4)
+    bands = rms_by_distance_mm(errors, targets, ["seat_rel_tcp.x", "seat_rel_tcp.y", "seat_rel_tcp.z"])
+    assert bands == {
+        "seat_rel_tcp": {
+            "0-10 mm": {"frames": 4, "rms_mm": [1.0, 1.0, 1.0]},
+            "30-100 mm": {"frames": 4, "rms_mm": [4.0, 4.0, 4.0]},
+        }
+    }
+    _, report = pretrain_backbone(_frames(), BackbonePretrainingConfig(steps=1, batch_size=4))
+    by_distance = report["heldout_rms_error_by_distance"]["x"]
+    assert sum(band["frames"] for band in by_distance.values()) == report["heldout_frames"]
 
 
 def _generate(root: Path, *extra: str) -> None:

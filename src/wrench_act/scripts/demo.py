@@ -469,7 +469,7 @@ def _backbone_stage(args: DemoConfig, out: Path, repo_id: str, dataset_root: Pat
 
 def _brief(report: dict) -> dict:
     """What a result keeps of a pretraining report: its config, held-out error [mm] and wall time [s]."""
-    keys = ("config", "heldout_rms_error_mm", "train_wall_s", "build_wall_s")
+    keys = ("config", "heldout_rms_error_mm", "heldout_rms_error_by_distance", "train_wall_s", "build_wall_s")
     return {k: report[k] for k in keys if k in report}
 
 

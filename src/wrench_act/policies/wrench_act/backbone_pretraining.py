@@ -35,6 +35,8 @@ logger = logging.getLogger(__name__)
 
 IMAGE_KEY_PREFIX = "observation.images."
 TCP_POSITION_NAMES = ("ee.x", "ee.y", "ee.z")
+# Bands of an object's horizontal distance from the TCP [m] in which the held-out error is also reported.
+DISTANCE_BANDS_M = (0.0, 0.01, 0.03, 0.1, np.inf)
 
 
 @dataclass
@@ -196,12 +198,31 @@ def _normalise(images_uint8: torch.Tensor) -> torch.Tensor:
 
 
 @torch.no_grad()
-def _rms_error_m(model: nn.Module, images: torch.Tensor, targets: np.ndarray, mean, std, batch: int) -> np.ndarray:
+def _errors_m(model: nn.Module, images: torch.Tensor, targets: np.ndarray, mean, std, batch: int) -> np.ndarray:
+    """Prediction minus target for every frame and target [m]."""
     model.eval()
     preds = [model(_normalise(images[i : i + batch])).numpy() for i in range(0, len(images), batch)]
     model.train()
-    err = np.concatenate(preds) * std + mean - targets
-    return np.sqrt(np.nanmean(err**2, axis=0))
+    return np.concatenate(preds) * std + mean - targets
+
+
+def rms_by_distance_mm(errors_m: np.ndarray, targets: np.ndarray, names: list[str]) -> dict:
+    """Per object: the RMS error per axis [mm] of the frames in each band of the object's horizontal distance
+    from the TCP (`DISTANCE_BANDS_M`), and how many frames each band holds: how well the camera places an object
+    when the arm is near it, which an RMS over whole episodes hides."""
+    bands = {}
+    for k in range(len(names) // 3):
+        columns = slice(3 * k, 3 * k + 3)
+        distance_m = np.linalg.norm(targets[:, 3 * k : 3 * k + 2], axis=1)
+        per_band = {}
+        for lo, hi in zip(DISTANCE_BANDS_M[:-1], DISTANCE_BANDS_M[1:], strict=True):
+            rows = (distance_m >= lo) & (distance_m < hi)
+            if rows.any():
+                rms = np.sqrt(np.mean(errors_m[rows, columns] ** 2, axis=0))
+                label = f"{1000 * lo:g}-{1000 * hi:g} mm" if np.isfinite(hi) else f">{1000 * lo:g} mm"
+                per_band[label] = {"frames": int(rows.sum()), "rms_mm": [round(1000 * float(e), 2) for e in rms]}
+        bands[names[3 * k].rsplit(".", 1)[0]] = per_band
+    return bands
 
 
 def _heldout_frames(frames: LocalisationFrames, fraction: float) -> tuple[np.ndarray, np.ndarray]:
@@ -280,12 +301,17 @@ def _pretrain(frames: LocalisationFrames, cfg: BackbonePretrainingConfig) -> tup
     }
     if is_val.any():
         val = np.flatnonzero(is_val)
-        rms = _rms_error_m(model, frames.images[val], frames.targets[val], mean, std, 64)
+        errors = _errors_m(model, frames.images[val], frames.targets[val], mean, std, 64)
+        rms = np.sqrt(np.nanmean(errors**2, axis=0))
         baseline = np.sqrt(np.nanmean((frames.targets[val] - mean) ** 2, axis=0))
         report["heldout_rms_error_mm"] = {n: round(1000 * float(e), 2) for n, e in zip(frames.target_names, rms)}
         report["heldout_rms_of_mean_predictor_mm"] = {
             n: round(1000 * float(e), 2) for n, e in zip(frames.target_names, baseline)
         }
+        if frames.datasets is None:  # one task: every target belongs to every frame
+            report["heldout_rms_error_by_distance"] = rms_by_distance_mm(
+                errors, frames.targets[val], frames.target_names
+            )
     state = {k: v.detach().clone() for k, v in model.state_dict().items() if not k.startswith("fc.")}
     return state, report
 
