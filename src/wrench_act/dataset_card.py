@@ -15,6 +15,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from wrench_act.features import action_space_of
 from wrench_act.package_files import packaged_config
 from wrench_act.sim.operators import OPERATORS, VR_OPERATORS
 from wrench_act.sim.tasks import make_task
@@ -95,7 +96,7 @@ def card_fields(root: Path) -> CardFields:
         if name.startswith("observation.images.")
     }
     action_names = info["features"]["action"]["names"]
-    action_space = conversion["action_space"] if conversion else ("wrench" if style == "bilateral" else "pose")
+    action_space = action_space_of(action_names)
     summary = [
         ("task", f"`{task.name}`: {task.description}"),
         ("collection", STYLE_TEXT[style]),

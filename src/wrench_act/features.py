@@ -40,6 +40,15 @@ def action_names(action_space: str) -> tuple[str, ...]:
     raise ValueError(f"unknown action_space {action_space!r}; available: {list(ACTION_SPACES)}")
 
 
+def action_space_of(names: list[str] | tuple[str, ...]) -> str:
+    """The action space ("wrench" or "pose") whose 7 feature names are `names`; ValueError for any others."""
+    for space in ACTION_SPACES:
+        if tuple(names) == action_names(space):
+            return space
+    expected = f"{list(WRENCH_ACTION_NAMES)} nor {list(POSE_ACTION_NAMES)}"
+    raise ValueError(f"action names {list(names)} are neither {expected}")
+
+
 def action_features(action_space: str) -> dict[str, type]:
     return dict.fromkeys(action_names(action_space), float)
 

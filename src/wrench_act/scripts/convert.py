@@ -17,18 +17,17 @@ from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.control.wrench_law import WrenchLawGains
 from wrench_act.conversion import pose_to_wrench, wrench_to_pose
 from wrench_act.dataset_card import CONVERSION_FILE, generation_record, write_card
-from wrench_act.features import POSE_ACTION_NAMES, POSE_NAMES, STATE_NAMES, TWIST_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.features import POSE_NAMES, STATE_NAMES, TWIST_NAMES, action_names, action_space_of
 from wrench_act.scripts.cli_args import dataset_dir, flag, new_dir, parse_config, positive, run
 
 
 def _space_of(names: list[str]) -> str:
-    if names == list(WRENCH_ACTION_NAMES):
-        return "wrench"
-    if names == list(POSE_ACTION_NAMES):
-        return "pose"
-    from wrench_act.scripts.cli_args import InputError
+    try:
+        return action_space_of(names)
+    except ValueError as e:
+        from wrench_act.scripts.cli_args import InputError
 
-    raise InputError(f"action names {names} are neither {list(WRENCH_ACTION_NAMES)} nor {list(POSE_ACTION_NAMES)}")
+        raise InputError(str(e)) from None
 
 
 def convert_actions(
@@ -83,7 +82,7 @@ def convert_dataset(
     if staging.exists():
         shutil.rmtree(staging)
     without_action = modify_features(src, remove_features="action", output_dir=staging, repo_id=dst_repo_id)
-    new_names = list(WRENCH_ACTION_NAMES if target_space == "wrench" else POSE_ACTION_NAMES)
+    new_names = list(action_names(target_space))
     info = {"dtype": "float32", "shape": [7], "names": new_names}
     converted_ds = modify_features(
         without_action, add_features={"action": (converted, info)}, output_dir=dst_root, repo_id=dst_repo_id

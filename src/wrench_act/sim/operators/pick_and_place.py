@@ -17,6 +17,7 @@ on a timer, so that a policy seeing the same can predict the next action:
 - open; retreat once the fingers are open.
 """
 
+import abc
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +64,7 @@ class PickPlaceParams:
     slide_tracking_ns_m: float = 100.0  # force per m/s of sliding-velocity error
 
 
-class _PickPlacePhases:
+class _PickPlacePhases(abc.ABC):
     """The phase machine shared by both styles: a tcp target point, a gripper command and a vertical intent."""
 
     def __init__(self, seed: int = 0, params: PickPlaceParams | None = None) -> None:
@@ -80,9 +81,9 @@ class _PickPlacePhases:
         self._place_aim: np.ndarray | None = None
         self.slide_velocity = np.zeros(2)  # desired sliding velocity (m/s, base frame xy) while searching
 
+    @abc.abstractmethod
     def touch_depth_m(self) -> float:
         """How far below a surface the hand is aimed to touch it with about the touch force (m)."""
-        raise NotImplementedError
 
     def plan(self, obs: OperatorInput) -> tuple[np.ndarray, float, str]:
         """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'hold')."""
