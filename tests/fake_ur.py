@@ -10,11 +10,20 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import pytest
+
 from tests.cli import BIN, serve
 
 # The fake follower's payload on its default task, the peg (gripper and held peg, from the twin's model), entered
 # as a lab enters its own: `backend=ur_rtde` requires it.
 PEG_PAYLOAD = {"payload_mass_kg": 1.05, "payload_cog_m": (0.0, -0.0023, 0.0658)}
+# The follower driver's settings here: that payload, and a plain sleep between 500 Hz cycles. ur_rtde's waitPeriod
+# spins a whole core, and on a 2-core machine that also runs the fakes (each about 0.7 core) the spin starves them.
+TEST_DRIVER = {"busy_wait_pacing": False, **PEG_PAYLOAD}
+# A test with two fakes (or a fake and a policy) and their 500 Hz drivers shares 2 cores with them: a stall of a few
+# hundred ms (a Net F/T sample 0.5 s late, seen on CI machines) faults a run whose path is right. Such a test gets two
+# more tries; a wrong path fails all three.
+REAL_TIME_ON_SHARED_CORES = pytest.mark.flaky(reruns=2)
 READY_TIMEOUT_S = 60.0  # the fake imports MuJoCo and builds its scene first
 DASHBOARD_PORT = 29999
 
@@ -30,9 +39,10 @@ def fake_ur(host: str, log_path: Path, *args: str) -> Iterator[subprocess.Popen]
     is stopped then. A file, not a pipe: nobody reads a pipe during the test, and a full one would block the fake."""
     env = {**os.environ, "MUJOCO_GL": "egl"}
     command = [BIN / "wrench-act-fake-ur", "--host", host, "--camera-height", "32", "--camera-width", "32", *args]
-    with log_path.open("w") as log, serve(
-        command, stdout=log, stderr=subprocess.STDOUT, env=env, preexec_fn=_die_with_parent
-    ) as proc:
+    with (
+        log_path.open("w") as log,
+        serve(command, stdout=log, stderr=subprocess.STDOUT, env=env, preexec_fn=_die_with_parent) as proc,
+    ):
         deadline = time.monotonic() + READY_TIMEOUT_S
         while " ready " not in log_path.read_text():
             if proc.poll() is not None:
@@ -67,9 +77,7 @@ def rtde_session(host: str, script: str) -> Iterator[str]:
         "sys.stdin.read()\n"
         "control.stopScript()\n"
     )
-    proc = subprocess.Popen(
-        [str(BIN / "python"), "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
-    )
+    proc = subprocess.Popen([str(BIN / "python"), "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         lines = []
         for line in proc.stdout:

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import pytest
 
-from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur
+from tests.fake_ur import TEST_DRIVER, dashboard, fake_ur
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import DriverProcessSettings, UrRtdeSettings
 from wrench_act.drivers.driver_process import FollowerDriverProcess
 from wrench_act.errors import ArmConnectionLostError
 
 HOST = "127.0.0.24"
-DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0, **PEG_PAYLOAD)
+DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0, **TEST_DRIVER)
 ROOT = Path(__file__).resolve().parents[1]
 
 HOST_SCRIPT = """
@@ -35,6 +35,7 @@ robot = UR5eFollower(UR5eFollowerConfig(backend="ur_rtde", robot_ip=host, camera
                                         cameras=fake_ur_cameras(host, 32, 32),
                                         ur_rtde=UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5,
                                                                controller_watchdog_hz=5.0,
+                                                               busy_wait_pacing=False,
                                                                payload_mass_kg=1.05)))
 robot.connect()
 print("driver", robot.arm.pid, flush=True)

@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pytest
 
-from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur
+from tests.fake_ur import TEST_DRIVER, dashboard, fake_ur
 from wrench_act.arm.interface import ForceModeSettings
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
@@ -72,7 +72,7 @@ def hold(robot, wrench, seconds: float) -> list[dict]:
 FAKE_HOST = "127.0.0.21"
 # These tests are about physics: host-side dead-man limits loose enough that the scheduling stalls of a loaded
 # 2-core VM (30-90 ms) never stop the arm mid-test. The fault tests pin the limits themselves.
-PHYSICS_DRIVER = UrRtdeSettings(max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, **PEG_PAYLOAD)
+PHYSICS_DRIVER = UrRtdeSettings(max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, **TEST_DRIVER)
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 from tests.cli import BIN, run_cli
-from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur
+from tests.fake_ur import REAL_TIME_ON_SHARED_CORES, TEST_DRIVER, dashboard, fake_ur
 from wrench_act.features import CAMERA_NAMES, POSE_ACTION_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
 pytestmark = pytest.mark.slow
 
 FOLLOWER, LEADER = "127.0.0.41", "127.0.0.42"
+pytestmark = REAL_TIME_ON_SHARED_CORES
 VR_PAGE_HOST, VR_PAGE_PORT = "127.0.0.43", 4443
 HEIGHT, WIDTH, FPS, EPISODE_S = 48, 64, 50, 4
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "record_fake_pair.json"
@@ -30,7 +31,7 @@ def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
     teleop.update(leader_ip=LEADER, follower_ip=FOLLOWER, calibration_dir=str(tmp / "leader_calibration"))
     # Both fakes, the recorder, its encoder and the test share 2 cores here: dead-man limits of 0.5 s keep a
     # scheduling stall from ending a recording (the faults themselves are pinned in test_ur_rtde_*.py).
-    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **PEG_PAYLOAD}
+    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}
     teleop["leader"] = {"sensor_stale_after_s": 0.5, "max_cycle_gap_s": 0.5, "controller_watchdog_hz": 2.0}
     dataset.update(
         repo_id=repo_id, root=str(tmp / repo_id.split("/")[1]), fps=FPS, episode_time_s=EPISODE_S,
@@ -150,7 +151,7 @@ def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Pa
     robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
     for camera in robot["cameras"].values():
         camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
-    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **PEG_PAYLOAD}
+    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}
     calibration = pair / "vr_calibration"
     calibration.mkdir(exist_ok=True)
     (calibration / f"{teleop['id']}.json").write_text(json.dumps({YAW_KEY: np.pi / 2}))

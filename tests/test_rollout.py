@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tests.cli import interrupt_after, run_cli
-from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur
+from tests.fake_ur import REAL_TIME_ON_SHARED_CORES, TEST_DRIVER, dashboard, fake_ur
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
 pytestmark = pytest.mark.slow
@@ -90,6 +90,7 @@ def test_rollout_runs_the_checkpoint_on_the_onnxruntime_engine_at_50_hz_sync(che
     assert_rollout_dataset(tmp_path / "rollout", episodes=1, frames=episode["steps"])
 
 
+@REAL_TIME_ON_SHARED_CORES
 def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoint: Path, tmp_path: Path) -> None:
     """The same command on `--robot.backend=ur_rtde`: the unmodified ur_rtde wheel, the driver process, the fake's
     cameras; at the end force mode is stopped on the controller."""
@@ -98,7 +99,7 @@ def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoi
     for camera in robot["cameras"].values():
         camera.update(host=FAKE_HOST, width=WIDTH, height=HEIGHT)
     # The fake, the rollout, its policy process and the encoder share 2 cores: loose dead-man limits.
-    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **PEG_PAYLOAD}
+    robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}
     config_path = tmp_path / "rollout_fake.json"
     config_path.write_text(json.dumps({"robot": robot}))
     with fake_ur(FAKE_HOST, tmp_path / "fake_ur.log", "--camera-width", str(WIDTH)):

@@ -13,15 +13,17 @@ import os
 import signal
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from tests.cli import wait_until
-from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur, rtde_session
+from tests.fake_ur import PEG_PAYLOAD, TEST_DRIVER, dashboard, fake_ur, rtde_session
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
+from wrench_act.fake_ur.controller import FakeURSettings
 from wrench_act.robots.ur5e_follower import UR5eFollowerConfig
 from wrench_act.safety import SafetyLimits
 
@@ -31,7 +33,7 @@ PERIOD_S = 0.02
 # stalls a process by up to ~0.12 s (seen in the full suite); the faults and their latency are what is pinned.
 # The stream-age limit is looser still (0.5 s): the fake controller is one more process on the 2 cores, and a CI
 # run saw its stream stall 206 ms, which no test here injects (a stale stream is not the fault under test).
-DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0, **PEG_PAYLOAD)
+DRIVER = UrRtdeSettings(max_cycle_gap_s=0.2, max_stream_age_s=0.5, controller_watchdog_hz=5.0, **TEST_DRIVER)
 DETECTION_BOUND_S = DRIVER.max_cycle_gap_s
 WRENCH_KEYS = ("wrench.fx", "wrench.fy", "wrench.fz", "wrench.tx", "wrench.ty", "wrench.tz")
 
@@ -204,13 +206,7 @@ def test_configured_tcp_offset_is_set_on_connect_when_the_controller_differs(fak
     are then at the tool tip the policy was trained on, not at the flange."""
     assert dashboard(HOST, "fake clear_stops").startswith("fake:")
     offset = (0.0, 0.0, 0.165, 0.0, 0.0, 0.0)
-    settings = UrRtdeSettings(
-        max_cycle_gap_s=DRIVER.max_cycle_gap_s,
-        max_stream_age_s=DRIVER.max_stream_age_s,
-        controller_watchdog_hz=DRIVER.controller_watchdog_hz,
-        tcp_offset=offset,
-        **PEG_PAYLOAD,
-    )
+    settings = replace(DRIVER, tcp_offset=offset)
     robot = make_follower(
         backend="ur_rtde", robot_ip=HOST, ur_rtde=settings, camera_configs=fake_ur_cameras(HOST, 32, 32)
     )
@@ -378,13 +374,7 @@ def test_a_wrong_payload_drifts_once_the_tool_turns(fake, make_follower, payload
     assert dashboard(HOST, "fake clear_stops").startswith("fake:")
     assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
     mass = PEG_PAYLOAD["payload_mass_kg"] + payload_error_kg
-    settings = UrRtdeSettings(
-        max_cycle_gap_s=DRIVER.max_cycle_gap_s,
-        max_stream_age_s=DRIVER.max_stream_age_s,
-        controller_watchdog_hz=DRIVER.controller_watchdog_hz,
-        payload_mass_kg=mass,
-        payload_cog_m=PEG_PAYLOAD["payload_cog_m"],
-    )
+    settings = replace(DRIVER, payload_mass_kg=mass)
     robot = make_follower(
         backend="ur_rtde", robot_ip=HOST, ur_rtde=settings, camera_configs=fake_ur_cameras(HOST, 32, 32)
     )
@@ -405,3 +395,17 @@ def test_a_wrong_payload_drifts_once_the_tool_turns(fake, make_follower, payload
         assert moved_m > 0.02, f"a 0.5 kg payload error moved the tool only {moved_m * 1e3:.1f} mm in 1 s"
     else:
         assert moved_m < 0.002, f"with the true payload the tool moved {moved_m * 1e3:.1f} mm in 1 s"
+
+
+def test_the_controller_clock_keeps_wall_time_while_a_driver_streams_to_it(follower) -> None:
+    """A real controller's clock advances one second per second whatever its clients do. The fake's physics must
+    too: one that fell behind on a busy host would make every speed and drift measured against it read low."""
+    robot = follower
+    cycles_before, start_s = int(fake_status()["cycles"]), time.monotonic()
+    for _ in range(100):  # 2 s of the recorder's loop: a wrench, an observation, the rest of the period asleep
+        robot.send_action(action((0.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
+        robot.get_observation()
+        time.sleep(PERIOD_S)
+    cycles_after, wall_s = int(fake_status()["cycles"]), time.monotonic() - start_s
+    controller_s = (cycles_after - cycles_before) * FakeURSettings().cycle_s
+    assert controller_s == pytest.approx(wall_s, rel=0.05), f"{controller_s:.2f} s of controller time in {wall_s:.2f} s"

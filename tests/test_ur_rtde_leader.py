@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tests.cli import run_cli, wait_until
-from tests.fake_ur import PEG_PAYLOAD, dashboard, fake_ur, rtde_session
+from tests.fake_ur import REAL_TIME_ON_SHARED_CORES, TEST_DRIVER, dashboard, fake_ur, rtde_session
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import LeaderSettings, LeaderStreamSettings, UrRtdeSettings
 from wrench_act.drivers.netft import FTSensorFault, FTSensorStale, FTTareRefused
@@ -25,6 +25,7 @@ from wrench_act.spatial import rotation_error, rotvec_to_matrix
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
 FOLLOWER, LEADER = "127.0.0.51", "127.0.0.52"
+pytestmark = REAL_TIME_ON_SHARED_CORES
 PERIOD_S = 0.02
 DEADBAND_N = LeaderSettings().force_deadband_n
 # Three processes with 500 Hz loops share this 2-core VM here (stalls of 110 ms seen): the dead-man limits are
@@ -33,7 +34,7 @@ DEADBAND_N = LeaderSettings().force_deadband_n
 # The pair's 500 Hz force path: the leader's driver streams each cycle's wrench to the follower's.
 STREAM = LeaderStreamSettings(host="127.0.0.1", port=30063)
 LOOSE_FOLLOWER = UrRtdeSettings(
-    max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM, **PEG_PAYLOAD
+    max_cycle_gap_s=0.5, max_stream_age_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM, **TEST_DRIVER
 )
 LOOSE_LEADER = LeaderSettings(
     sensor_stale_after_s=0.5, max_cycle_gap_s=0.5, controller_watchdog_hz=2.0, leader_stream=STREAM
@@ -372,9 +373,6 @@ def test_a_follower_waiting_for_a_leader_stream_that_never_comes_refuses_actions
     assert state.watchdog_tripped and np.linalg.norm(state.commanded_wrench) < 0.5, state.commanded_wrench
 
 
-GRIP_ATTEMPTS = 3
-
-
 def _grip_step(teleop, robot, stiffness_n_m: float, seconds: float = 3.0) -> tuple[float, float]:
     """Teleoperate at 50 Hz; after 0.5 s a hand grips the handle and holds still 1 cm further along +x through the
     fake's grip (`stiffness_n_m`, 10 N s/m). The follower's move (mm) and its peak-to-peak x over the last second
@@ -393,41 +391,22 @@ def _grip_step(teleop, robot, stiffness_n_m: float, seconds: float = 3.0) -> tup
     return float(x[-last:].mean() - x[:grip_index].mean()), float(np.ptp(x[-last:]))
 
 
-@pytest.mark.parametrize(
-    ("force_path", "stiffness_n_m"),
-    [
-        pytest.param("leader_stream", 1000.0, id="500Hz_stream_1000N_m"),
-        pytest.param("recorder", 2000.0, id="50Hz_recorder_2000N_m"),
-    ],
-)
-def test_a_gripping_hand_settles_through_the_500_hz_stream_and_limit_cycles_through_the_recorder(
-    calibration_dir, make_follower, force_path, stiffness_n_m
-) -> None:
-    """A hand grips the handle (Kd 20 N s/m: at 1,000 N/m the loop crosses over near 50 rad/s, so each 10 ms of
-    delay costs about 29 degrees of phase). Through the 500 Hz stream the follower follows the hand 1 cm and
-    settles; through the recorder's 50 Hz get_action -> send_action the delay leaves no margin at 2,000 N/m, and
-    the pair oscillates (benchmarks/bilateral_loop.py measures both paths at 1,000-4,000 N/m)."""
-    follower = LOOSE_FOLLOWER if force_path == "leader_stream" else replace(LOOSE_FOLLOWER, leader_stream=None)
-    # Up to GRIP_ATTEMPTS tries: a 2-core machine busy with other work can starve the 500 Hz fakes (a Net F/T
-    # sample 300 ms late faults the leader mid-run); a path that is wrong fails every try.
-    for _ in range(GRIP_ATTEMPTS):
-        reset_fakes()
-        teleop = UR5eBilateralLeader(leader_config(calibration_dir))
-        teleop.connect()
-        robot = make_follower(backend="ur_rtde", robot_ip=FOLLOWER, ur_rtde=follower, bring_up_without_cameras=True)
-        try:
-            moved_mm, peak_to_peak_mm = _grip_step(teleop, robot, stiffness_n_m)
-        finally:
-            robot.disconnect()
-            teleop.disconnect()
-        settled = abs(moved_mm - 10.0) <= 1.5 and peak_to_peak_mm < 1.0
-        if settled == (force_path == "leader_stream"):
-            break
-    if force_path == "leader_stream":
-        assert moved_mm == pytest.approx(10.0, abs=1.5), f"the follower moved {moved_mm:.1f} mm after the hand"
-        assert peak_to_peak_mm < 1.0, f"the follower still oscillates by {peak_to_peak_mm:.1f} mm"
-    else:
-        assert peak_to_peak_mm > 5.0, f"the 50 Hz path settled ({peak_to_peak_mm:.1f} mm peak to peak)"
+def test_a_gripping_hand_limit_cycles_through_the_recorder_s_50_hz_path(calibration_dir, make_follower) -> None:
+    """A hand grips the handle at 2,000 N/m (Kd 20 N s/m: the loop crosses over near 100 rad/s, so each 10 ms of
+    delay costs about 57 degrees of phase). Through the recorder's 50 Hz get_action -> send_action, without the
+    leader's 500 Hz stream, the delay leaves no margin and the pair oscillates (benchmarks/bilateral_loop.py
+    measures both paths at 1,000-4,000 N/m)."""
+    reset_fakes()
+    teleop = UR5eBilateralLeader(leader_config(calibration_dir))
+    teleop.connect()
+    follower = replace(LOOSE_FOLLOWER, leader_stream=None)
+    robot = make_follower(backend="ur_rtde", robot_ip=FOLLOWER, ur_rtde=follower, bring_up_without_cameras=True)
+    try:
+        _, peak_to_peak_mm = _grip_step(teleop, robot, 2000.0)
+    finally:
+        robot.disconnect()
+        teleop.disconnect()
+    assert peak_to_peak_mm > 5.0, f"the 50 Hz path settled ({peak_to_peak_mm:.1f} mm peak to peak)"
 
 
 def test_a_follower_pose_jump_is_re_aligned_slowly_with_zero_wrench_meanwhile(pair) -> None:

@@ -161,6 +161,10 @@ class LeaderSettings:
     mirror_max_jump_rad: float = 0.05
     mirror_max_realign_m: float = 0.25
     mirror_max_realign_rad: float = 1.0
+    # A cycle that starts late moves the servo target by the time that passed since the previous one, at most this
+    # (s): the leader keeps up with a follower moving in real time, and no single servoL step exceeds
+    # mirror_max_speed_m_s x this (2.5 mm at the defaults).
+    mirror_max_step_s: float = 0.01
     frequency_hz: float = 500.0
     max_cycle_gap_s: float = 0.1
     # The leader controller's watchdog (setWatchdog): its program stops if servoL stops for 1 / this (Hz).

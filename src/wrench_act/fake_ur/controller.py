@@ -160,7 +160,11 @@ class FakeURController:
             self._publishers.remove(publish)
 
     def _run(self) -> None:
+        """Cycles on the wall clock. A loop that wakes up late steps every cycle it owes back to back and streams
+        once after them, as a controller whose packets were delayed would: its physics keeps real time on a loaded
+        host. Only cycles more than `max_catch_up_s` late are dropped (and counted in `overrun_cycles`)."""
         dt = self.settings.cycle_s
+        max_due = max(1, round(self.settings.max_catch_up_s / dt))
         next_s = previous_s = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
@@ -171,20 +175,21 @@ class FakeURController:
             if stalled_s > dt:
                 # The fake itself stalled (a Python process on a loaded machine): its client cannot be blamed.
                 self._last_kick_s += stalled_s
-            late_s = now - next_s
-            if late_s > self.settings.max_catch_up_s:
-                skipped = int(late_s / dt)
-                self.overrun_cycles += skipped
-                next_s += skipped * dt
+            due = int((now - next_s) / dt) + 1
+            if due > max_due:
+                self.overrun_cycles += due - max_due
+                next_s += (due - max_due) * dt
+                due = max_due
             with self.lock:
-                self.cycle()
+                for _ in range(due):
+                    self.cycle()
             for publish in list(self._publishers):
                 try:
                     publish()
                 except Exception:  # noqa: BLE001 - one bad stream must never stop the controller's cycle
                     logger.exception("fake UR: a publisher failed; the controller keeps cycling")
                     self.remove_publisher(publish)
-            next_s += dt
+            next_s += due * dt
 
     def cycle(self) -> None:
         """One 2 ms controller cycle (call with the lock held)."""

@@ -35,7 +35,7 @@ class _Connection:
         self.streaming = False
         self._pending = b""
         self._send_lock = threading.Lock()
-        self._cycle = 0
+        self._published_period = -1  # the latest controller cycle // decimation that was streamed
         self.closed = False
 
     # ---------------------------------------------------------------------------------------------- sending
@@ -49,9 +49,10 @@ class _Connection:
         """After a controller cycle: the output package, without ever blocking the controller's loop."""
         if not self.streaming or self.output is None or self.closed:
             return
-        self._cycle += 1
-        if self._cycle % self.decimation:
+        period = self.server.controller.cycles // self.decimation
+        if period == self._published_period:
             return
+        self._published_period = period
         try:
             body = self.output.pack(self.server.values())
         except (KeyError, TypeError, struct.error) as exc:

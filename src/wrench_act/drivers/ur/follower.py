@@ -47,6 +47,7 @@ from wrench_act.drivers.ur.interfaces import (
     import_rtde,
     stop_control_script,
 )
+from wrench_act.drivers.ur.pacing import CycleClock
 from wrench_act.errors import (
     ArmConnectionLostError,
     ArmNotConnectedError,
@@ -261,6 +262,7 @@ class UrRtdeFollowerArm:
         c = self._control
         self._last_start_s = self._stamp_change_s = time.monotonic()
         self._last_stamp = None
+        clock = CycleClock(period_s)
         while self._running.is_set():
             t_period = c.initPeriod()
             start_s = time.monotonic()
@@ -270,7 +272,10 @@ class UrRtdeFollowerArm:
                 self._fail(fault.error(f"UR5e {self.robot_ip}", CONTROLLER_ENDS if link_gone else DRIVER_ENDS))
                 return
             self._last_cycle_end_s = time.monotonic()
-            self._pace(c, t_period, start_s, period_s)
+            if self.settings.busy_wait_pacing:
+                c.waitPeriod(t_period)
+            else:
+                clock.wait()
 
     def _cycle(self, start_s: float, period_s: float) -> ControllerFault | None:
         """One cycle: the deadline, the controller's state, the safety layer's wrench sent with forceMode; the
@@ -344,14 +349,6 @@ class UrRtdeFollowerArm:
         """How long a fault waits for the safety bits that may explain it: 5 stream periods, and at least
         `FAULT_DIAGNOSIS_MIN_S` (on a starved host the receive stream lags further)."""
         return max(5.0 / self.settings.frequency_hz, FAULT_DIAGNOSIS_MIN_S)
-
-    def _pace(self, c, t_period, start_s: float, period_s: float) -> None:
-        if self.settings.busy_wait_pacing:
-            c.waitPeriod(t_period)
-        else:
-            remaining_s = start_s + period_s - time.monotonic()
-            if remaining_s > 0.0:
-                time.sleep(remaining_s)
 
     def _fail(self, error: WrenchActError) -> None:
         """Latch the fault, then the stop sequence (from the driver thread)."""

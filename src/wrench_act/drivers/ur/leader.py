@@ -68,6 +68,7 @@ from wrench_act.drivers.ur.interfaces import (
     import_rtde,
     stop_control_script,
 )
+from wrench_act.drivers.ur.pacing import CycleClock
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, SafetyFaultError, WrenchActError
 from wrench_act.spatial import cross3, matrix_to_rotvec, rotvec_to_matrix, unwrap_rotvec
 
@@ -295,11 +296,12 @@ class UrRtdeLeaderArm:
         last_stamp, last_stamp_change_s = None, time.monotonic()
         mirror = self._mirror
         previous_start_s = time.monotonic()
+        clock = CycleClock(period_s)
         while self._running.is_set():
             start_s = time.monotonic()
-            # The target advances by the time that passed, at most one period: cycles run back to back after an
-            # overrun must not move it faster than its speed limits.
-            step_s, previous_start_s = min(start_s - previous_start_s, period_s), start_s
+            # The target advances by the time that passed (the cycle clock never runs missed cycles back to back,
+            # so this keeps the speed limits in wall-clock time), capped so that one late cycle is no leap.
+            step_s, previous_start_s = min(start_s - previous_start_s, s.mirror_max_step_s), start_s
             problem: ControllerFault | None = None
             if not (follower.isConnected() and self._receive.isConnected() and c.isConnected()):
                 problem = ControllerFault(Fault.LINK_LOST, "lost the RTDE connection to the leader or the follower")
@@ -350,9 +352,7 @@ class UrRtdeLeaderArm:
                 self._stop_controller()
                 return
             self._last_cycle_end_s = time.monotonic()
-            remaining_s = start_s + period_s - self._last_cycle_end_s
-            if remaining_s > 0.0:
-                time.sleep(remaining_s)
+            clock.wait()
 
     def _require_link(self) -> None:
         if self._control is None:
