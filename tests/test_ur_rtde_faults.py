@@ -397,15 +397,19 @@ def test_a_wrong_payload_drifts_once_the_tool_turns(fake, make_follower, payload
         assert moved_m < 0.002, f"with the true payload the tool moved {moved_m * 1e3:.1f} mm in 1 s"
 
 
-def test_the_controller_clock_keeps_wall_time_while_a_driver_streams_to_it(follower) -> None:
+def test_the_controller_clock_keeps_wall_time_while_a_driver_streams_to_it(fake, make_follower) -> None:
     """A real controller's clock advances one second per second whatever its clients do. The fake's physics must
-    too: one that fell behind on a busy host would make every speed and drift measured against it read low."""
-    robot = follower
+    too: one that fell behind on a busy host would make every speed and drift measured against it read low. The
+    driver busy-waits here, as on a real pair, taking a core from the fake."""
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    robot = make_follower(
+        backend="ur_rtde", robot_ip=HOST, ur_rtde=replace(DRIVER, busy_wait_pacing=True), bring_up_without_cameras=True
+    )
     cycles_before, start_s = int(fake_status()["cycles"]), time.monotonic()
-    for _ in range(100):  # 2 s of the recorder's loop: a wrench, an observation, the rest of the period asleep
+    for _ in range(250):  # 5 s of the recorder's loop: a wrench, an observation, the rest of the period asleep
         robot.send_action(action((0.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
         robot.get_observation()
         time.sleep(PERIOD_S)
     cycles_after, wall_s = int(fake_status()["cycles"]), time.monotonic() - start_s
     controller_s = (cycles_after - cycles_before) * FakeURSettings().cycle_s
-    assert controller_s == pytest.approx(wall_s, rel=0.05), f"{controller_s:.2f} s of controller time in {wall_s:.2f} s"
+    assert controller_s == pytest.approx(wall_s, rel=0.03), f"{controller_s:.2f} s of controller time in {wall_s:.2f} s"
