@@ -59,3 +59,11 @@ def test_mirrored_pose_uses_the_inverse_of_the_wrench_mapping() -> None:
     r = rotvec_to_matrix(rotvec)
     np.testing.assert_allclose(r @ leader[:3], follower[:3], atol=1e-12)
     np.testing.assert_allclose(r @ rotvec_to_matrix(leader[3:]), rotvec_to_matrix(follower[3:]), atol=1e-12)
+
+
+@pytest.mark.parametrize("step_s", [0.001, 0.5], ids=["shorter_than_a_period", "longer_than_the_dead_man"])
+def test_a_mirror_step_cap_outside_one_period_to_the_dead_man_is_refused(step_s: float) -> None:
+    from wrench_act.drivers.config_ur_rtde import LeaderSettings
+
+    with pytest.raises(ValueError, match="mirror_max_step_s"):
+        LeaderSettings(mirror_max_step_s=step_s)

@@ -202,3 +202,8 @@ class LeaderSettings:
             raise ValueError("mirror speed and jump limits and calibration_settle_s must be positive")
         if self.mirror_max_realign_m < self.mirror_max_jump_m or self.mirror_max_realign_rad < self.mirror_max_jump_rad:
             raise ValueError("the mirror's re-align limits must be at least its jump limits")
+        if not 1.0 / self.frequency_hz <= self.mirror_max_step_s <= self.max_cycle_gap_s:
+            raise ValueError(
+                f"mirror_max_step_s ({self.mirror_max_step_s} s) must lie between one period and max_cycle_gap_s"
+                f" ({self.max_cycle_gap_s} s): shorter, the target falls behind; longer, one late cycle leaps"
+            )
