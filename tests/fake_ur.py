@@ -20,9 +20,9 @@ PEG_PAYLOAD = {"payload_mass_kg": 1.05, "payload_cog_m": (0.0, -0.0023, 0.0658)}
 # The follower driver's settings here: that payload, and a plain sleep between 500 Hz cycles. ur_rtde's waitPeriod
 # spins a whole core, and on a 2-core machine that also runs the fakes (each about 0.7 core) the spin starves them.
 TEST_DRIVER = {"busy_wait_pacing": False, **PEG_PAYLOAD}
-# A test with two fakes (or a fake and a policy) and their 500 Hz drivers shares 2 cores with them: a stall of a few
-# hundred ms (a Net F/T sample 0.5 s late, seen on CI machines) faults a run whose path is right. Such a test gets two
-# more tries; a wrong path fails all three.
+# A test whose timing spans several processes (two fakes, a fake and a policy, a driver process's exit) shares 2
+# cores with them: a stall of a few hundred ms (a Net F/T sample 0.5 s late, seen on CI machines) faults a run whose
+# path is right. Such a test gets two more tries; a wrong path fails all three.
 REAL_TIME_ON_SHARED_CORES = pytest.mark.flaky(reruns=2)
 READY_TIMEOUT_S = 60.0  # the fake imports MuJoCo and builds its scene first
 DASHBOARD_PORT = 29999

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from tests.cli import wait_until
-from tests.fake_ur import PEG_PAYLOAD, TEST_DRIVER, dashboard, fake_ur, rtde_session
+from tests.fake_ur import PEG_PAYLOAD, REAL_TIME_ON_SHARED_CORES, TEST_DRIVER, dashboard, fake_ur, rtde_session
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
@@ -182,6 +182,7 @@ def test_nan_action_is_refused_and_leaves_zero_wrench_plus_damping(follower) -> 
     assert fake_status()["motion"] == "force", "a refused action keeps force mode on, holding zero wrench"
 
 
+@REAL_TIME_ON_SHARED_CORES  # the driver process's exit and the host's dashboard stop: failed once in 3 runs here
 def test_controller_dropping_the_link_is_a_clear_error_and_its_watchdog_ends_force_mode(follower) -> None:
     """The controller drops every RTDE connection. ur_rtde 1.6.5's control interface has segfaulted in its own
     receive thread (`RTDE::isDataAvailable`) after a lost link; the driver process takes that, this one does not.
