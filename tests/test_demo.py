@@ -55,6 +55,10 @@ def test_demo_trains_evaluates_and_reports_and_never_reuses_a_policy_of_other_st
     assert result["eval"]["episodes"] == 1 and 0.0 <= result["eval"]["wilson95"][0] <= result["eval"]["wilson95"][1]
     assert result["recipe"]["train_steps"] == 2 and result["versions"]["lerobot"] == "0.6.1"
     assert result["commit"] and result["backbone"]["start"] == "own"
+    # Where each episode ended, in the peg task's terms (a 2-step policy does not insert it).
+    assert set(result["eval"]["episodes_detail"][0]["outcome"]) == {"insertion_depth_mm", "lateral_error_mm"}
+    if not result["eval"]["successes"]:
+        assert result["eval"]["median_outcome_of_failures"] == result["eval"]["episodes_detail"][0]["outcome"]
 
     # Asking for more training in the same folder must not evaluate the 2-step policy under a 3-step label.
     again = run_cli("wrench-act-demo", f"--output-dir={out}", "--train-steps=3", *SMALL)

@@ -67,6 +67,10 @@ def test_env_episode_log_records_success_and_99th_percentile_contact_force(tmp_p
     # while the single-sample impact spike on touching the block (0.1 m/s) is what p99 is meant to ignore.
     assert record["p99_force_n"] == pytest.approx(15.0, rel=0.15)
     assert record["max_force_n"] > 1.5 * record["p99_force_n"]
+    # Where it failed, in the task's terms: the tip rests on the block's top (the hole's entrance height), beside
+    # the hole.
+    assert record["outcome"]["insertion_depth_mm"] == pytest.approx(0.0, abs=1.0)
+    assert record["outcome"]["lateral_error_mm"] > 16.0
 
 
 def test_a_batch_runs_each_seeded_episode_once_and_no_unseeded_episode_after_it(tmp_path) -> None:

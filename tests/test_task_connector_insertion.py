@@ -17,6 +17,7 @@ def test_gentle_push_stops_at_the_detent_and_fails() -> None:
     assert not task.latched and not twin.is_success()
     # Held on the detent plate, 8 mm below the entrance.
     assert task.insertion_depth_m(twin.data) == pytest.approx(0.008, abs=0.0015)
+    assert twin.outcome()["latched"] == 0.0 and twin.outcome()["insertion_depth_mm"] == pytest.approx(8.0, abs=1.5)
     robot.disconnect()
 
 

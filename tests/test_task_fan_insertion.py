@@ -31,4 +31,5 @@ def test_part_misaligned_by_2_mm_jams_on_the_rib_edge() -> None:
     assert not twin.is_success()
     # A prong stands on the rib's top (8 mm above the casing) instead of the casing.
     assert goal["part_bottom"][2] - goal["place"][2] == pytest.approx(0.008, abs=0.002)
+    assert twin.outcome()["seat_z_error_mm"] == pytest.approx(8.0, abs=2.0)  # the log says where it jammed
     robot.disconnect()

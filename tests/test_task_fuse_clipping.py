@@ -14,6 +14,9 @@ def test_a_firm_push_snaps_the_clip_and_the_released_fuse_counts() -> None:
     robot = _run_bilateral(press_force_n=25.0)
     twin = robot.arm.twin
     assert twin.task.snapped and twin.is_success()
+    outcome = twin.outcome()
+    assert outcome["snapped"] == 1.0 and outcome["held"] == 0.0
+    assert outcome["seat_xy_error_mm"] <= 5.0 and abs(outcome["seat_z_error_mm"]) <= 2.0
     robot.disconnect()
 
 
@@ -23,6 +26,7 @@ def test_a_gentle_push_leaves_the_fuse_on_the_unsnapped_clip() -> None:
     goal = twin.goal()
     assert not twin.task.snapped and not twin.is_success()
     assert goal["part_bottom"][2] - goal["place"][2] == pytest.approx(0.006, abs=0.0015)  # resting on the clip plate
+    assert twin.outcome()["snapped"] == 0.0 and twin.outcome()["seat_z_error_mm"] == pytest.approx(6.0, abs=1.5)
     robot.disconnect()
 
 

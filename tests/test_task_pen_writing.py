@@ -30,6 +30,8 @@ def test_pressing_too_hard_punctures_the_cardboard_and_fails() -> None:
     robot = _draw(press_n=20.0)
     task = robot.arm.twin.task
     assert task.punctured and not robot.arm.twin.is_success()
+    outcome = robot.arm.twin.outcome()
+    assert outcome["punctured"] == 1.0 and outcome["max_pen_force_n"] > task.params.puncture_force_n
     robot.disconnect()
 
 
@@ -37,6 +39,7 @@ def test_too_little_force_leaves_no_line() -> None:
     robot = _draw(press_n=0.3)
     task = robot.arm.twin.task
     assert task.line_length_m < 0.01 and not robot.arm.twin.is_success()
+    assert robot.arm.twin.outcome()["line_length_mm"] < 10.0
     robot.disconnect()
 
 

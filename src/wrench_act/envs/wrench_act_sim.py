@@ -109,6 +109,7 @@ class WrenchActSimEnv(gym.Env):
             "wall_time_s": round(time.perf_counter() - self._t0, 3),
             "p99_force_n": float(force_percentile(forces, 99.0)),
             "max_force_n": float(forces.max()) if forces.size else 0.0,
+            "outcome": self._arm.twin.outcome(),
         }
         if self.config.episode_log:
             path = Path(self.config.episode_log)

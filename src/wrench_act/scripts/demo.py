@@ -24,6 +24,7 @@ import dataclasses
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -382,6 +383,14 @@ def evaluate_policy(
     return read_episode_log(episode_log, seed, episodes)
 
 
+def median_outcome(episodes: list[dict]) -> dict[str, float]:
+    """Each of the task's outcome values (`Task.outcome`: errors in mm, flags 0/1) as its median over `episodes`:
+    where the typical one of them ended."""
+    keys = sorted({key for e in episodes for key in e.get("outcome", {})})
+    values = {key: [e["outcome"][key] for e in episodes if key in e.get("outcome", {})] for key in keys}
+    return {key: round(float(statistics.median(v)), 2) for key, v in values.items()}
+
+
 def read_episode_log(path: Path, first_seed: int, episodes: int) -> list[dict]:
     """The records of the scenes `first_seed` .. `first_seed + episodes - 1` in `path`, in seed order. A last
     batch larger than the episodes left runs scenes past the last one, which lerobot-eval does not count: neither
@@ -510,8 +519,14 @@ def measured_result(out: Path, episodes: list[dict], timings: dict[str, float], 
             "success_rate": round(successes / n, 4),
             "wilson95": [round(lo, 4), round(hi, 4)],
             "median_p99_force_n": round(float(np.median([e["p99_force_n"] for e in episodes])), 2),
+            "median_outcome_of_failures": median_outcome([e for e in episodes if not e["success"]]),
             "episodes_detail": [
-                {"seed": e["seed"], "success": bool(e["success"]), "p99_force_n": round(e["p99_force_n"], 2)}
+                {
+                    "seed": e["seed"],
+                    "success": bool(e["success"]),
+                    "p99_force_n": round(e["p99_force_n"], 2),
+                    "outcome": e.get("outcome", {}),
+                }
                 for e in episodes
             ],
         },

@@ -308,6 +308,9 @@ class Ur5eTwin:
     def goal(self) -> dict[str, np.ndarray]:
         return self.task.goal(self.model, self.data)
 
+    def outcome(self) -> dict[str, float]:
+        return self.task.outcome(self.model, self.data)
+
     # -------------------------------------------------------------------------------------------- rendering
     def render(self, camera: str) -> np.ndarray:
         """RGB image (H, W, 3) uint8 from one of the scene cameras: of the current state, or with

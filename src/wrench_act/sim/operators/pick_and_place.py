@@ -206,8 +206,17 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
         return np.concatenate([target, rotvec]), gripper
 
 
+def _fuse_params() -> PickPlaceParams:
+    # A firm 25 N push from the moment the fuse lands on the clip plate, held until the clip snaps: the clip's
+    # 15 N is passed with a margin, the same way every time. A push growing by 1 N a period snaps it just past
+    # 15 N, a peak that a policy imitating it only slightly too softly never reaches.
+    return PickPlaceParams(press_step_n=25.0)
+
+
 class FuseClippingOperator(_BilateralPickPlace):
-    """Bilateral: a push growing to 25 N snaps the 15 N clip."""
+    """Bilateral: a firm 25 N push snaps the 15 N clip."""
+
+    default_params = staticmethod(_fuse_params)
 
 
 class FuseClippingVROperator(_VRPickPlace):

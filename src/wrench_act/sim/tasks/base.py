@@ -46,6 +46,11 @@ class Task(abc.ABC):
         """The task's physical success rule on the current state."""
 
     @abc.abstractmethod
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
+        """How far the episode got, in the task's own physical terms (names carry the unit: `_mm`, `_deg`, `_n`;
+        flags are 0 or 1): what a failed episode's log says about where it failed."""
+
+    @abc.abstractmethod
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         """Privileged goal information a scripted operator may use (what a person sees in the scene)."""
 

@@ -80,6 +80,14 @@ class ConnectorInsertion(Task):
         p = self.params
         return self.latched and self.insertion_depth_m(data) >= p.success_depth_m and lateral <= p.lateral_tolerance_m
 
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
+        lateral = float(np.linalg.norm(data.site_xpos[self._tip_id][:2] - data.site_xpos[self._top_id][:2]))
+        return {
+            "latched": float(self.latched),
+            "insertion_depth_mm": round(1e3 * self.insertion_depth_m(data), 2),
+            "lateral_error_mm": round(1e3 * lateral, 2),
+        }
+
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         return {
             "tool_rotation": data.site_xmat[self._top_id].reshape(3, 3) @ TOOL_IN_HOLE_FRAME,

@@ -34,6 +34,17 @@ class GripperRelease:
         return clearance < RELEASE_CLEARANCE_M or normal_force_n(model, data, self._pads, self._part_geoms) > 0.0
 
 
+def seat_outcome(bottom: np.ndarray, seat: np.ndarray, tilt: float, held: bool) -> dict[str, float]:
+    """Where a placed part's bottom (m, base frame) ended relative to its seat: horizontal and vertical error (mm),
+    tilt (deg), and whether the gripper still holds it (0/1)."""
+    return {
+        "seat_xy_error_mm": round(1e3 * float(np.linalg.norm(bottom[:2] - seat[:2])), 2),
+        "seat_z_error_mm": round(1e3 * float(bottom[2] - seat[2]), 2),
+        "tilt_deg": round(float(np.rad2deg(tilt)), 2),
+        "held": float(held),
+    }
+
+
 def tilt_rad(data: mujoco.MjData, body_id: int) -> float:
     """Angle between a body's z axis and the vertical (rad)."""
     z_axis = data.xmat[body_id].reshape(3, 3)[:, 2]

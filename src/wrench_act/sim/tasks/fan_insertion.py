@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from wrench_act.sim.tasks.base import Task
-from wrench_act.sim.tasks.contacts import GripperRelease, tilt_rad
+from wrench_act.sim.tasks.contacts import GripperRelease, seat_outcome, tilt_rad
 from wrench_act.sim.tasks.pen_writing import TOOL_DOWN
 
 
@@ -64,6 +64,10 @@ class FanInsertion(Task):
     def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         tilt = tilt_rad(data, self._fan_body)
         return self.seated(data) and tilt <= self.params.max_tilt_rad and not self.is_held(model, data)
+
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
+        bottom, mount = data.site_xpos[self._bottom_id], data.site_xpos[self._mount_id]
+        return seat_outcome(bottom, mount, tilt_rad(data, self._fan_body), self.is_held(model, data))
 
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         mount = data.site_xpos[self._mount_id].copy()

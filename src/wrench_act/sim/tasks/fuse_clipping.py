@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from wrench_act.sim.tasks.base import Task
-from wrench_act.sim.tasks.contacts import GripperRelease, normal_force_n, tilt_rad
+from wrench_act.sim.tasks.contacts import GripperRelease, normal_force_n, seat_outcome, tilt_rad
 from wrench_act.sim.tasks.pen_writing import TOOL_DOWN
 
 
@@ -90,6 +90,11 @@ class FuseClipping(Task):
             abs(bottom[2] - seat[2]) <= 0.002 and float(np.linalg.norm(bottom[:2] - seat[:2])) <= p.seat_tolerance_m
         )
         return self.snapped and on_rail and tilt <= p.max_tilt_rad and not self.is_held(model, data)
+
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
+        bottom, seat = data.site_xpos[self._bottom_id], data.site_xpos[self._seat_id]
+        held = self.is_held(model, data)
+        return {"snapped": float(self.snapped), **seat_outcome(bottom, seat, tilt_rad(data, self._fuse_body), held)}
 
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         return {

@@ -74,6 +74,12 @@ class PegInsertion(Task):
         p = self.params
         return self.insertion_depth_m(data) >= p.success_depth_m and self.lateral_error_m(data) <= p.lateral_tolerance_m
 
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
+        return {
+            "insertion_depth_mm": round(1e3 * self.insertion_depth_m(data), 2),
+            "lateral_error_mm": round(1e3 * self.lateral_error_m(data), 2),
+        }
+
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         return {
             "tool_rotation": data.site_xmat[self._hole_top_id].reshape(3, 3) @ TOOL_IN_HOLE_FRAME,

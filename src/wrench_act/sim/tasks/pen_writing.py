@@ -88,6 +88,13 @@ class PenWriting(Task):
     def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
         return self.line_length_m >= self.params.line_length_m and not self.punctured
 
+    def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
+        return {
+            "line_length_mm": round(1e3 * self.line_length_m, 2),
+            "max_pen_force_n": round(self.max_force_n, 2),
+            "punctured": float(self.punctured),
+        }
+
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
         start = data.site_xpos[self._paper_top_id].copy()
         start[0] -= self.params.line_length_m / 2.0 + 0.01
