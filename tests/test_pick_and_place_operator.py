@@ -10,7 +10,7 @@ from tests.operator_drive import drive_bilateral
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.operators import make_operator, make_vr_operator
 from wrench_act.sim.operators.base import OperatorInput
-from wrench_act.sim.operators.pick_and_place import FuseClippingOperator
+from wrench_act.sim.operators.pick_and_place import FanInsertionOperator, FuseClippingOperator, PickPlaceParams
 
 
 def _input(phase_goal: dict[str, np.ndarray], fz_felt_n: float = 0.0, gripper_pos: float = 0.0) -> OperatorInput:
@@ -38,16 +38,25 @@ def goal() -> dict[str, np.ndarray]:
     }
 
 
-def test_the_press_grows_one_step_beyond_the_felt_push_up_to_its_cap(goal) -> None:
-    operator = FuseClippingOperator(seed=0)
+def _pushes_n(operator: FuseClippingOperator | FanInsertionOperator, goal, felt_n: tuple[float, ...]) -> list[float]:
     operator.phase = "press"
+    return [-operator.act(_input(goal, fz_felt_n=-f, gripper_pos=0.67))[0][2] for f in felt_n]
+
+
+def test_the_press_grows_one_step_beyond_the_felt_push_up_to_its_cap(goal) -> None:
+    operator = FuseClippingOperator(seed=0, params=PickPlaceParams(press_force_n=25.0, press_step_n=1.0))
     p = operator.params
-    pushes = []
-    for felt_n in (0.0, 5.0, 10.0, 40.0):
-        wrench, _ = operator.act(_input(goal, fz_felt_n=-felt_n, gripper_pos=0.67))
-        pushes.append(-wrench[2])
     expected = [p.touch_force_n + p.press_step_n, 5.0 + p.press_step_n, 10.0 + p.press_step_n, p.press_force_n]
-    assert pushes == pytest.approx(expected, abs=1e-9)
+    assert _pushes_n(operator, goal, (0.0, 5.0, 10.0, 40.0)) == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_fuse_expert_pushes_its_full_25_n_from_the_first_period_on_the_clip_plate(goal) -> None:
+    """Past the clip's 15 N with a margin every time, not just past it at the end of a ramp."""
+    assert _pushes_n(FuseClippingOperator(seed=0), goal, (0.0, 3.0, 16.0)) == pytest.approx([25.0] * 3, abs=1e-9)
+
+
+def test_the_fan_expert_presses_gently_growing_to_6_n(goal) -> None:
+    assert _pushes_n(FanInsertionOperator(seed=0), goal, (0.0, 4.0, 20.0)) == pytest.approx([4.0, 5.0, 6.0], abs=1e-9)
 
 
 def test_the_lift_waits_for_the_fingers_to_close_on_the_part_not_for_a_clock(goal) -> None:
