@@ -10,12 +10,24 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
+# The code that runs: the checkout this package is imported from (a source tree, a git worktree), whatever the
+# working directory.
+PACKAGE_DIR = Path(__file__).resolve().parent
+
 
 def git_commit(directory: Path | None = None) -> str:
-    """The checked-out commit of the git checkout holding `directory` (default: the working directory), with
-    `-dirty` when tracked files differ from it; "unknown" outside a checkout (an installed wheel)."""
-    cwd = str(directory or Path.cwd())
+    """The checked-out commit of the git checkout holding `directory` (default: the one this package is imported
+    from), with `-dirty` when tracked files differ from it; "unknown" outside a checkout (an installed wheel)."""
+    cwd = str(directory or PACKAGE_DIR)
     try:
+        if directory is None:  # an installed copy inside some checkout (a venv in a repository) is not its code
+            subprocess.run(
+                ["git", "ls-files", "--error-unmatch", Path(__file__).name],
+                cwd=cwd,
+                capture_output=True,
+                timeout=10,
+                check=True,
+            )
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd, capture_output=True, text=True, timeout=10, check=True
         ).stdout.strip()
@@ -62,7 +74,8 @@ def provenance(directory: Path | None = None) -> dict[str, object]:
     }
 
 
-def write_result(path: Path, result: dict) -> None:
-    """Write a measurement's `result` as JSON with its provenance (commit, command, versions, machine)."""
+def write_result(path: Path, result: dict, record: dict[str, object] | None = None) -> None:
+    """Write a measurement's `result` as JSON with its provenance (commit, command, versions, machine): `record`,
+    taken by a long run when it started, or this process's now."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result | provenance(), indent=1) + "\n")
+    path.write_text(json.dumps(result | (record or provenance()), indent=1) + "\n")

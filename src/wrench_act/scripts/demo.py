@@ -241,6 +241,10 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def demo(args: DemoConfig) -> None:
+    from wrench_act.provenance import git_commit
+
+    # The code of this run is the code at its start: the stages' subprocesses import the package as they begin.
+    args.commit_at_start = git_commit()
     out = args.output_dir.resolve()
     out.mkdir(parents=True, exist_ok=True)
     device = resolve_device(args.device)
@@ -487,8 +491,6 @@ def measured_result(out: Path, episodes: list[dict], timings: dict[str, float], 
     median per-episode 99th-percentile contact force [N], per-episode outcomes, commit and versions."""
     import numpy as np
 
-    from wrench_act.provenance import provenance
-
     n = len(episodes)
     successes = sum(bool(e["success"]) for e in episodes)
     lo, hi = wilson_interval(successes, n)
@@ -530,8 +532,21 @@ def measured_result(out: Path, episodes: list[dict], timings: dict[str, float], 
                 for e in episodes
             ],
         },
-        **provenance(),
+        **_run_provenance(args),
     }
+
+
+def _run_provenance(args: DemoConfig) -> dict:
+    """`provenance()` with the commit the run started from; a checkout that moved during the run also gives the
+    commit it ended at, since stages that started later may have run that code."""
+    from wrench_act.provenance import provenance
+
+    record = provenance()
+    started = getattr(args, "commit_at_start", record["commit"])
+    if started != record["commit"]:
+        record["commit_at_end"] = record["commit"]
+    record["commit"] = started
+    return record
 
 
 def _attempted_seeds(dataset_root: Path) -> list[list[int]]:
@@ -554,7 +569,8 @@ def record_result(result: dict, path: Path) -> None:
 
     recorded = json.loads(path.read_text()) if path.exists() else {"task": result["task"], "policies": {}}
     recorded = {"task": recorded["task"], "policies": {**recorded["policies"], result["policy"]: result}}
-    write_result(path, recorded)
+    run = {key: result[key] for key in ("commit", "commit_at_end", "command", "versions", "machine") if key in result}
+    write_result(path, recorded, run)
 
 
 def summarize(
