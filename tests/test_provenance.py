@@ -38,7 +38,7 @@ def test_a_copy_of_the_package_that_its_checkout_does_not_track_has_an_unknown_c
     repo = tmp_path / "repo"
     copy = repo / ".venv" / "site-packages" / "wrench_act"
     copy.mkdir(parents=True)
-    (copy / "provenance.py").write_text("")
+    (copy / "__init__.py").write_text("")
     _new_repository(repo)
     monkeypatch.setattr(provenance, "PACKAGE_DIR", copy)
     assert provenance.git_commit() == "unknown"

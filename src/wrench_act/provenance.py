@@ -7,12 +7,12 @@ import os
 import platform
 import subprocess
 import sys
-from importlib import metadata
+from importlib import metadata, resources
 from pathlib import Path
 
 # The code that runs: the checkout this package is imported from (a source tree, a git worktree), whatever the
 # working directory.
-PACKAGE_DIR = Path(__file__).resolve().parent
+PACKAGE_DIR = Path(str(resources.files("wrench_act"))).resolve()
 
 
 def git_commit(directory: Path | None = None) -> str:
@@ -22,7 +22,7 @@ def git_commit(directory: Path | None = None) -> str:
     try:
         if directory is None:  # an installed copy inside some checkout (a venv in a repository) is not its code
             subprocess.run(
-                ["git", "ls-files", "--error-unmatch", Path(__file__).name],
+                ["git", "ls-files", "--error-unmatch", "__init__.py"],
                 cwd=cwd,
                 capture_output=True,
                 timeout=10,
