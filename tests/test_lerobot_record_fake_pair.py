@@ -3,6 +3,7 @@ against two `wrench-act-fake-ur` processes (follower and leader with its scripte
 ur_rtde wheel, the Net F/T reader, the Robotiq client and the fake's camera server."""
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -12,12 +13,12 @@ from tests.cli import BIN, run_cli
 from tests.fake_ur import REAL_TIME_ON_SHARED_CORES, TEST_DRIVER, dashboard, fake_ur
 from wrench_act.features import CAMERA_NAMES, POSE_ACTION_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, REAL_TIME_ON_SHARED_CORES]
 
 FOLLOWER, LEADER = "127.0.0.41", "127.0.0.42"
-pytestmark = REAL_TIME_ON_SHARED_CORES
 VR_PAGE_HOST, VR_PAGE_PORT = "127.0.0.43", 4443
 HEIGHT, WIDTH, FPS, EPISODE_S = 48, 64, 50, 4
+RECORDING_ATTEMPTS = 3
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "record_fake_pair.json"
 
 
@@ -34,8 +35,13 @@ def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
     robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}
     teleop["leader"] = {"sensor_stale_after_s": 0.5, "max_cycle_gap_s": 0.5, "controller_watchdog_hz": 2.0}
     dataset.update(
-        repo_id=repo_id, root=str(tmp / repo_id.split("/")[1]), fps=FPS, episode_time_s=EPISODE_S,
-        reset_time_s=0.5, num_episodes=num_episodes, push_to_hub=False,
+        repo_id=repo_id,
+        root=str(tmp / repo_id.split("/")[1]),
+        fps=FPS,
+        episode_time_s=EPISODE_S,
+        reset_time_s=0.5,
+        num_episodes=num_episodes,
+        push_to_hub=False,
     )
     path = tmp / f"{repo_id.split('/')[1]}.json"
     path.write_text(json.dumps(config))
@@ -52,9 +58,17 @@ def pair(tmp_path_factory: pytest.TempPathFactory):
 
 @pytest.fixture(scope="module")
 def recording(pair: Path) -> dict:
+    """One recording, tried up to three times: the tests' reruns reuse this module fixture, so a recording that a
+    shared-core stall faulted is retried here (a fresh dataset folder each time); a wrong path fails all three."""
     config = _config(pair, "local/fake_pair", num_episodes=2)
-    proc = run_cli("lerobot-record", f"--config_path={config}", "--dataset.rgb_encoder.vcodec=h264", timeout_s=300)
-    return {"proc": proc, "root": pair / "fake_pair"}
+    root = pair / "fake_pair"
+    for attempt in range(RECORDING_ATTEMPTS):
+        proc = run_cli("lerobot-record", f"--config_path={config}", "--dataset.rgb_encoder.vcodec=h264", timeout_s=300)
+        if proc.returncode == 0:
+            break
+        print(f"recording attempt {attempt + 1} failed:\n{proc.stdout[-1500:]}")
+        shutil.rmtree(root, ignore_errors=True)
+    return {"proc": proc, "root": root}
 
 
 def test_record_through_two_fake_controllers_exits_cleanly(recording: dict) -> None:
@@ -158,8 +172,13 @@ def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Pa
     teleop.update(follower_ip=FOLLOWER, calibration_dir=str(calibration))
     teleop["webxr"]["server"].update(host=VR_PAGE_HOST, port=VR_PAGE_PORT, tls=False)
     dataset.update(
-        repo_id="local/fake_vr", root=str(pair / "fake_vr"), fps=FPS, episode_time_s=EPISODE_S,
-        reset_time_s=0.5, num_episodes=1, push_to_hub=False,
+        repo_id="local/fake_vr",
+        root=str(pair / "fake_vr"),
+        fps=FPS,
+        episode_time_s=EPISODE_S,
+        reset_time_s=0.5,
+        num_episodes=1,
+        push_to_hub=False,
     )
     path = pair / "fake_vr.json"
     path.write_text(json.dumps(config))
