@@ -75,7 +75,7 @@ def provenance(directory: Path | None = None) -> dict[str, object]:
 
 
 def write_result(path: Path, result: dict, record: dict[str, object] | None = None) -> None:
-    """Write a measurement's `result` as JSON with its provenance (commit, command, versions, machine): `record`,
-    taken by a long run when it started, or this process's now."""
+    """Write a measurement's `result` as JSON with its provenance (commit, command, versions, machine): this
+    process's, with the entries of `record` (what a long run took when it started) in their place."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result | (record or provenance()), indent=1) + "\n")
+    path.write_text(json.dumps(result | provenance() | (record or {}), indent=1) + "\n")

@@ -565,12 +565,12 @@ def _attempted_seeds(dataset_root: Path) -> list[list[int]]:
 def record_result(result: dict, path: Path) -> None:
     """Put `result` into the task's results file under its policy's name (BW, VP), keeping the others; each
     policy keeps its own provenance, and the file's top level says which run wrote it last."""
-    from wrench_act.provenance import provenance, write_result
+    from wrench_act.provenance import write_result
 
     recorded = json.loads(path.read_text()) if path.exists() else {"task": result["task"], "policies": {}}
     recorded = {"task": recorded["task"], "policies": {**recorded["policies"], result["policy"]: result}}
     run = {key: result[key] for key in ("commit", "commit_at_end", "command", "versions", "machine") if key in result}
-    write_result(path, recorded, provenance() | run)
+    write_result(path, recorded, run)
 
 
 def summarize(

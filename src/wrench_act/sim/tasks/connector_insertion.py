@@ -75,17 +75,23 @@ class ConnectorInsertion(Task):
     def insertion_depth_m(self, data: mujoco.MjData) -> float:
         return float(data.site_xpos[self._top_id][2] - data.site_xpos[self._tip_id][2])
 
+    def lateral_error_m(self, data: mujoco.MjData) -> float:
+        """Horizontal distance of the plug tip from the socket axis (m)."""
+        return float(np.linalg.norm(data.site_xpos[self._tip_id][:2] - data.site_xpos[self._top_id][:2]))
+
     def is_success(self, model: mujoco.MjModel, data: mujoco.MjData) -> bool:
-        lateral = float(np.linalg.norm(data.site_xpos[self._tip_id][:2] - data.site_xpos[self._top_id][:2]))
         p = self.params
-        return self.latched and self.insertion_depth_m(data) >= p.success_depth_m and lateral <= p.lateral_tolerance_m
+        return (
+            self.latched
+            and self.insertion_depth_m(data) >= p.success_depth_m
+            and self.lateral_error_m(data) <= p.lateral_tolerance_m
+        )
 
     def outcome(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float]:
-        lateral = float(np.linalg.norm(data.site_xpos[self._tip_id][:2] - data.site_xpos[self._top_id][:2]))
         return {
             "latched": float(self.latched),
             "insertion_depth_mm": round(1e3 * self.insertion_depth_m(data), 2),
-            "lateral_error_mm": round(1e3 * lateral, 2),
+            "lateral_error_mm": round(1e3 * self.lateral_error_m(data), 2),
         }
 
     def goal(self, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, np.ndarray]:
