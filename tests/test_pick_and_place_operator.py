@@ -1,5 +1,5 @@
-"""The scripted pick-and-place people decide from what a camera policy observes: no timers, a push that grows
-from what is felt, and a slide across a fit finer than their aim."""
+"""The scripted pick-and-place people decide from what a camera policy observes: no timers but a push held past
+the snap, a push that grows from what is felt, and a slide across a fit finer than their aim."""
 
 import copy
 
@@ -10,7 +10,12 @@ from tests.operator_drive import drive_bilateral
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.operators import make_operator, make_vr_operator
 from wrench_act.sim.operators.base import OperatorInput
-from wrench_act.sim.operators.pick_and_place import FanInsertionOperator, FuseClippingOperator, PickPlaceParams
+from wrench_act.sim.operators.pick_and_place import (
+    FanInsertionOperator,
+    FuseClippingOperator,
+    FuseClippingVROperator,
+    PickPlaceParams,
+)
 
 
 def _input(phase_goal: dict[str, np.ndarray], fz_felt_n: float = 0.0, gripper_pos: float = 0.0) -> OperatorInput:
@@ -53,6 +58,22 @@ def test_the_press_grows_one_step_beyond_the_felt_push_up_to_its_cap(goal) -> No
 def test_the_fuse_expert_pushes_its_full_25_n_from_the_first_period_on_the_clip_plate(goal) -> None:
     """Past the clip's 15 N with a margin every time, not just past it at the end of a ramp."""
     assert _pushes_n(FuseClippingOperator(seed=0), goal, (0.0, 3.0, 16.0)) == pytest.approx([25.0] * 3, abs=1e-9)
+
+
+@pytest.mark.parametrize("operator_class", [FuseClippingOperator, FuseClippingVROperator])
+def test_the_fuse_expert_holds_its_push_half_a_second_past_the_snap_then_opens(goal, operator_class) -> None:
+    operator = operator_class(seed=0)
+    operator.phase = "press"
+    snapped = dict(goal, done=np.array(True))
+    phases = []
+    for period in range(30):
+        obs = _input(snapped, fz_felt_n=-25.0, gripper_pos=0.67)
+        obs.time_s = 1.0 + 0.02 * period
+        _, gripper = operator.act(obs)
+        phases.append((operator.phase, gripper))
+    pressing = [i for i, (phase, gripper) in enumerate(phases) if phase == "press" and gripper == 1.0]
+    assert pressing == list(range(25))  # 0.5 s at 50 Hz, then
+    assert phases[25][0] == "release"
 
 
 def test_the_fan_expert_presses_gently_growing_to_6_n(goal) -> None:
@@ -98,7 +119,8 @@ def test_the_part_comes_down_as_it_closes_in_on_its_aim_without_waiting_to_be_al
 
 @pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])
 def test_no_decision_reads_the_episode_clock(task: str) -> None:
-    """Along a whole scripted episode, the same observation at another time gives the same action."""
+    """Along a whole scripted episode, the same observation at another time gives the same action (the press's
+    hold counts the operator's own control periods, never the clock)."""
     robot = UR5eFollower(
         UR5eFollowerConfig(task=task, seed=3, camera_height=16, camera_width=16, twin_id=f"clock-{task}")
     )

@@ -11,7 +11,8 @@ on a timer, so that a policy seeing the same can predict the next action:
   the rib's top) is a continuous function of the part's horizontal distance to the aim, so the part comes down
   as it closes in, without waiting on an alignment threshold, and lands on the entry near the aim;
 - on the entry: press (bilateral: a push that grows a step beyond what is felt, up to a cap; VR: aim below,
-  which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated). Where
+  which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated), and keep
+  pushing a moment longer, as a hand holds a push past the click. Where
   the fit is finer than the aim (the fan's 0.5 mm a side), first slide back and forth across the fit on the
   entry until the part drops in (`search.py`'s raster, along the fit's axis);
 - open; retreat once the fingers are open.
@@ -47,6 +48,7 @@ class PickPlaceParams:
     touch_force_n: float = 3.0
     press_force_n: float = 25.0  # the press's cap
     press_step_n: float = 1.0  # each control period the press grows this much beyond the felt push
+    press_hold_periods: int = 0  # the push goes on for this many control periods after the task is done
     vr_press_depth_m: float = 0.05
     vr_touch_depth_m: float = 0.006  # how far below a contact the controller is held to touch it (~3 N)
     vr_max_step_m: float = 0.012  # how far the controller leads the tcp per 20 ms (~6 N of impedance pull)
@@ -80,13 +82,15 @@ class _PickPlacePhases(abc.ABC):
         self._part_aim: np.ndarray | None = None
         self._place_aim: np.ndarray | None = None
         self.slide_velocity = np.zeros(2)  # desired sliding velocity (m/s, base frame xy) while searching
+        self._held_periods = 0  # control periods pushed since the task was done
 
     @abc.abstractmethod
     def touch_depth_m(self) -> float:
         """How far below a surface the hand is aimed to touch it with about the touch force (m)."""
 
     def plan(self, obs: OperatorInput) -> tuple[np.ndarray, float, str]:
-        """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'hold')."""
+        """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'hold'); called once
+        per control period (the press's hold counts them)."""
         p, g = self.params, obs.goal
         if self._part_aim is None:
             self._part_aim = self.rng.normal(0.0, p.aim_noise_m, size=2)
@@ -143,8 +147,10 @@ class _PickPlacePhases(abc.ABC):
             self.slide_velocity = slide
             return over_aim, 1.0, "slide"
         if self.phase == "press":
-            if bool(g["done"]):
-                self.phase = "release"
+            if bool(g["done"]) or self._held_periods > 0:
+                if self._held_periods >= p.press_hold_periods:
+                    self.phase = "release"
+                self._held_periods += 1
             return over_aim, 1.0, "press"
         if self.phase == "release":
             if obs.gripper_pos < p.open_closure:
@@ -207,20 +213,24 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
 
 
 def _fuse_params() -> PickPlaceParams:
-    # A firm 25 N push from the moment the fuse lands on the clip plate, held until the clip snaps: the clip's
-    # 15 N is passed with a margin, the same way every time. A push growing by 1 N a period snaps it just past
-    # 15 N, a peak that a policy imitating it only slightly too softly never reaches.
-    return PickPlaceParams(press_step_n=25.0)
+    # A firm 25 N push from the moment the fuse lands on the clip plate: the clip's 15 N is passed with a margin,
+    # the same way every time (a push growing by 1 N a period snaps it just past 15 N, a peak that a policy
+    # imitating it only slightly too softly never reaches). The push is held half a second past the snap: a snap
+    # alone lasts 4 of an episode's ~480 periods, too rare and too short for an imitation to learn. The hold is
+    # the one counted decision: 25 periods, inside the 50-period chunk that the policy predicts.
+    return PickPlaceParams(press_step_n=25.0, press_hold_periods=25)
 
 
 class FuseClippingOperator(_BilateralPickPlace):
-    """Bilateral: a firm 25 N push snaps the 15 N clip."""
+    """Bilateral: a firm 25 N push snaps the 15 N clip, held for half a second."""
 
     default_params = staticmethod(_fuse_params)
 
 
 class FuseClippingVROperator(_VRPickPlace):
-    """VR: aim 5 cm below the clip plate (~25 N of impedance push)."""
+    """VR: aim 5 cm below the clip plate (~25 N of impedance push), held for half a second past the snap."""
+
+    default_params = staticmethod(_fuse_params)
 
 
 def _fan_params() -> PickPlaceParams:
