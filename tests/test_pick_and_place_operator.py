@@ -1,5 +1,5 @@
-"""The scripted pick-and-place people decide from what a camera policy observes: no timers but a push held past
-the snap, a push that grows from what is felt, and a slide across a fit finer than their aim."""
+"""The scripted pick-and-place people decide from what a camera policy observes: no timers, a push that grows from
+what is felt and eases off after the snap, and a slide across a fit finer than their aim."""
 
 import copy
 
@@ -61,19 +61,26 @@ def test_the_fuse_expert_pushes_its_full_25_n_from_the_first_period_on_the_clip_
 
 
 @pytest.mark.parametrize("operator_class", [FuseClippingOperator, FuseClippingVROperator])
-def test_the_fuse_expert_holds_its_push_half_a_second_past_the_snap_then_opens(goal, operator_class) -> None:
+def test_after_the_snap_the_fuse_expert_eases_its_push_off_from_what_it_feels_then_opens(goal, operator_class) -> None:
+    """The release follows the F/T reading, which counts the push down: a policy sees how far along it is."""
     operator = operator_class(seed=0)
     operator.phase = "press"
     snapped = dict(goal, done=np.array(True))
-    phases = []
-    for period in range(30):
-        obs = _input(snapped, fz_felt_n=-25.0, gripper_pos=0.67)
-        obs.time_s = 1.0 + 0.02 * period
-        _, gripper = operator.act(obs)
-        phases.append((operator.phase, gripper))
-    pressing = [i for i, (phase, gripper) in enumerate(phases) if phase == "press" and gripper == 1.0]
-    assert pressing == list(range(25))  # 0.5 s at 50 Hz, then
-    assert phases[25][0] == "release"
+    tcp_z = 0.1
+    pushes, grippers = [], []
+    for felt_n in (25.0, 25.0, 18.0, 4.0, 2.5):
+        action, gripper = operator.act(_input(snapped, fz_felt_n=-felt_n, gripper_pos=0.67))
+        grippers.append(gripper)
+        if operator_class is FuseClippingOperator:
+            pushes.append(-action[2])
+        else:  # the impedance spring's stretch below the tcp, as a push
+            pushes.append((tcp_z - action[2]) * operator.params.vr_stiffness_n_m)
+    # the snap seen while pressing; then one step below each felt push; below the 3 N touch it lets go
+    assert operator.phase == "release"
+    assert grippers == [1.0, 1.0, 1.0, 1.0, 1.0]
+    step = operator.params.ease_step_n
+    assert pushes[1:4] == pytest.approx([25.0 - step, 18.0 - step, 4.0 - step], abs=1e-9)
+    assert operator.act(_input(snapped, fz_felt_n=-0.5, gripper_pos=0.67))[1] == 0.0
 
 
 def test_the_fan_expert_presses_gently_growing_to_6_n(goal) -> None:

@@ -11,8 +11,9 @@ on a timer, so that a policy seeing the same can predict the next action:
   the rib's top) is a continuous function of the part's horizontal distance to the aim, so the part comes down
   as it closes in, without waiting on an alignment threshold, and lands on the entry near the aim;
 - on the entry: press (bilateral: a push that grows a step beyond what is felt, up to a cap; VR: aim below,
-  which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated), and keep
-  pushing a moment longer, as a hand holds a push past the click. Where
+  which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated); where
+  set, ease the push off a step per period below what is felt, as a hand lets go of a push after the click.
+  Where
   the fit is finer than the aim (the fan's 0.5 mm a side), first slide back and forth across the fit on the
   entry until the part drops in (`search.py`'s raster, along the fit's axis);
 - open; retreat once the fingers are open.
@@ -48,7 +49,10 @@ class PickPlaceParams:
     touch_force_n: float = 3.0
     press_force_n: float = 25.0  # the press's cap
     press_step_n: float = 1.0  # each control period the press grows this much beyond the felt push
-    press_hold_periods: int = 0  # the push goes on for this many control periods after the task is done
+    # Once the task is done and the part rests on its seat, the push eases off to this much below the felt push
+    # each control period, and the fingers open when the felt push is below the touch force; None: open at once.
+    ease_step_n: float | None = None
+    vr_stiffness_n_m: float = 500.0  # the impedance spring the VR person pulls on (the follower's Kp)
     vr_press_depth_m: float = 0.05
     vr_touch_depth_m: float = 0.006  # how far below a contact the controller is held to touch it (~3 N)
     vr_max_step_m: float = 0.012  # how far the controller leads the tcp per 20 ms (~6 N of impedance pull)
@@ -64,6 +68,16 @@ class PickPlaceParams:
     entry_drop_m: float = 0.002  # part bottom this far below the entry: it has dropped into the fit
     slide_push_n: float = 3.0  # push along the slide: past sliding friction (0.8 x the 3 N touch), with a margin
     slide_tracking_ns_m: float = 100.0  # force per m/s of sliding-velocity error
+
+
+def felt_push_n(obs: OperatorInput) -> float:
+    """The downward push the F/T reads (N): the entry pushing back on the part."""
+    return -float(obs.tcp_wrench[2])
+
+
+def eased_push_n(obs: OperatorInput, p: PickPlaceParams) -> float:
+    """The push one step below the felt one, never a pull (N)."""
+    return max(felt_push_n(obs) - (p.ease_step_n or 0.0), 0.0)
 
 
 class _PickPlacePhases(abc.ABC):
@@ -82,15 +96,13 @@ class _PickPlacePhases(abc.ABC):
         self._part_aim: np.ndarray | None = None
         self._place_aim: np.ndarray | None = None
         self.slide_velocity = np.zeros(2)  # desired sliding velocity (m/s, base frame xy) while searching
-        self._held_periods = 0  # control periods pushed since the task was done
 
     @abc.abstractmethod
     def touch_depth_m(self) -> float:
         """How far below a surface the hand is aimed to touch it with about the touch force (m)."""
 
     def plan(self, obs: OperatorInput) -> tuple[np.ndarray, float, str]:
-        """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'hold'); called once
-        per control period (the press's hold counts them)."""
+        """(tcp target (3,), gripper, vertical mode: 'spring' | 'touch' | 'slide' | 'press' | 'ease' | 'hold')."""
         p, g = self.params, obs.goal
         if self._part_aim is None:
             self._part_aim = self.rng.normal(0.0, p.aim_noise_m, size=2)
@@ -147,11 +159,15 @@ class _PickPlacePhases(abc.ABC):
             self.slide_velocity = slide
             return over_aim, 1.0, "slide"
         if self.phase == "press":
-            if bool(g["done"]) or self._held_periods > 0:
-                if self._held_periods >= p.press_hold_periods:
-                    self.phase = "release"
-                self._held_periods += 1
+            if bool(g["done"]) and p.ease_step_n is None:
+                self.phase = "release"
+            elif bool(g["done"]) and slow:  # the part has come to rest on its seat under the full push
+                self.phase = "ease"
             return over_aim, 1.0, "press"
+        if self.phase == "ease":
+            if felt_push_n(obs) < p.touch_force_n:
+                self.phase = "release"
+            return over_aim, 1.0, "ease"
         if self.phase == "release":
             if obs.gripper_pos < p.open_closure:
                 self.phase = "retreat"
@@ -171,8 +187,10 @@ class _BilateralPickPlace(_PickPlacePhases, ScriptedOperator):
         if mode in ("touch", "slide"):
             force[2] = -p.touch_force_n
         elif mode == "press":
-            felt_push = max(-float(obs.tcp_wrench[2]), p.touch_force_n)  # the part on its entry pushes back
+            felt_push = max(felt_push_n(obs), p.touch_force_n)  # the part on its entry pushes back
             force[2] = -min(felt_push + p.press_step_n, p.press_force_n)
+        elif mode == "ease":
+            force[2] = -eased_push_n(obs, p)
         elif mode == "hold":
             force = -p.hand_damping_ns_m * velocity
         if mode == "slide":  # along the search: just past sliding friction, tracking the sliding speed
@@ -208,6 +226,8 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
             target[2] -= p.vr_touch_depth_m
         elif mode == "press":
             target[2] -= p.vr_press_depth_m
+        elif mode == "ease":  # the spring's stretch for the eased push
+            target[2] = tcp[2] - eased_push_n(obs, p) / p.vr_stiffness_n_m
         rotvec = unwrap_rotvec(matrix_to_rotvec(obs.goal["tool_rotation"]), obs.tcp_pose[3:])
         return np.concatenate([target, rotvec]), gripper
 
@@ -215,20 +235,20 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
 def _fuse_params() -> PickPlaceParams:
     # A firm 25 N push from the moment the fuse lands on the clip plate: the clip's 15 N is passed with a margin,
     # the same way every time (a push growing by 1 N a period snaps it just past 15 N, a peak that a policy
-    # imitating it only slightly too softly never reaches). The push is held half a second past the snap: a snap
-    # alone lasts 4 of an episode's ~480 periods, too rare and too short for an imitation to learn. The hold is
-    # the one counted decision: 25 periods, inside the 50-period chunk that the policy predicts.
-    return PickPlaceParams(press_step_n=25.0, press_hold_periods=25)
+    # imitating it only slightly too softly never reaches). After the snap the push eases off 1 N a period: the
+    # F/T reading counts the ~22 periods down to the release, where a snap alone lasts 4 of an episode's ~480
+    # periods (too short to be learnt) and a counted hold looks the same at every period (never released).
+    return PickPlaceParams(press_step_n=25.0, ease_step_n=1.0)
 
 
 class FuseClippingOperator(_BilateralPickPlace):
-    """Bilateral: a firm 25 N push snaps the 15 N clip, held for half a second."""
+    """Bilateral: a firm 25 N push snaps the 15 N clip, then eases off 1 N a period."""
 
     default_params = staticmethod(_fuse_params)
 
 
 class FuseClippingVROperator(_VRPickPlace):
-    """VR: aim 5 cm below the clip plate (~25 N of impedance push), held for half a second past the snap."""
+    """VR: aim 5 cm below the clip plate (~25 N of impedance push), then ease the spring off 1 N a period."""
 
     default_params = staticmethod(_fuse_params)
 
