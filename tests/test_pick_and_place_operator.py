@@ -126,8 +126,7 @@ def test_the_part_comes_down_as_it_closes_in_on_its_aim_without_waiting_to_be_al
 
 @pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])
 def test_no_decision_reads_the_episode_clock(task: str) -> None:
-    """Along a whole scripted episode, the same observation at another time gives the same action (the press's
-    hold counts the operator's own control periods, never the clock)."""
+    """Along a whole scripted episode, the same observation at another time gives the same action."""
     robot = UR5eFollower(
         UR5eFollowerConfig(task=task, seed=3, camera_height=16, camera_width=16, twin_id=f"clock-{task}")
     )

@@ -13,9 +13,8 @@ on a timer, so that a policy seeing the same can predict the next action:
 - on the entry: press (bilateral: a push that grows a step beyond what is felt, up to a cap; VR: aim below,
   which the 500 N/m impedance turns into force) until the task is done (clip snapped, prongs seated); where
   set, ease the push off a step per period below what is felt, as a hand lets go of a push after the click.
-  Where
-  the fit is finer than the aim (the fan's 0.5 mm a side), first slide back and forth across the fit on the
-  entry until the part drops in (`search.py`'s raster, along the fit's axis);
+  Where the fit is finer than the aim (the fan's 0.5 mm a side), first slide back and forth across the fit on
+  the entry until the part drops in (`search.py`'s raster, along the fit's axis);
 - open; retreat once the fingers are open.
 """
 
