@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wrench_act.control.impedance import ImpedanceGains
 from wrench_act.sim.operators.base import OperatorInput, ScriptedOperator, ScriptedPoseOperator
 from wrench_act.sim.operators.search import RasterSearchParams, raster_search_velocity
 from wrench_act.spatial import matrix_to_rotvec, unwrap_rotvec
@@ -51,7 +52,8 @@ class PickPlaceParams:
     # Once the task is done and the part rests on its seat, the push eases off to this much below the felt push
     # each control period, and the fingers open when the felt push is below the touch force; None: open at once.
     ease_step_n: float | None = None
-    vr_stiffness_n_m: float = 500.0  # the impedance spring the VR person pulls on (the follower's Kp)
+    # The impedance spring the VR person pulls on: the pose follower's vertical Kp.
+    vr_stiffness_n_m: float = ImpedanceGains().kp_linear_n_m[2]
     vr_press_depth_m: float = 0.05
     vr_touch_depth_m: float = 0.006  # how far below a contact the controller is held to touch it (~3 N)
     vr_max_step_m: float = 0.012  # how far the controller leads the tcp per 20 ms (~6 N of impedance pull)
@@ -234,9 +236,9 @@ class _VRPickPlace(_PickPlacePhases, ScriptedPoseOperator):
 def _fuse_params() -> PickPlaceParams:
     # A firm 25 N push from the moment the fuse lands on the clip plate: the clip's 15 N is passed with a margin,
     # the same way every time (a push growing by 1 N a period snaps it just past 15 N, a peak that a policy
-    # imitating it only slightly too softly never reaches). After the snap the push eases off 1 N a period: the
-    # F/T reading counts the ~22 periods down to the release, where a snap alone lasts 4 of an episode's ~480
-    # periods (too short to be learnt) and a counted hold looks the same at every period (never released).
+    # imitating it only slightly too softly never reaches). After the snap the push eases off 1 N a period, so
+    # that the press lasts long enough to be learnt and the F/T reading shows when to let go
+    # (docs/learning_every_task.md).
     return PickPlaceParams(press_step_n=25.0, ease_step_n=1.0)
 
 
