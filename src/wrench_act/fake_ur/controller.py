@@ -362,7 +362,17 @@ class FakeURController:
         self.motion.move_l(self._tcp_shift.model_pose(pose), speed, self.timestamp_s)
 
     def servo_l(self, pose: np.ndarray, time_s: float, lookahead_s: float, gain: float) -> None:
-        self.motion.servo_l(self._tcp_shift.model_pose(pose))
+        (lookahead_lo, lookahead_hi), (gain_lo, gain_hi) = (
+            self.settings.motion.servo_lookahead_range_s,
+            self.settings.motion.servo_gain_range,
+        )
+        if not (lookahead_lo <= lookahead_s <= lookahead_hi and gain_lo <= gain <= gain_hi):
+            self.stop_program(
+                f"servoj: lookahead_time {lookahead_s:g} s or gain {gain:g} outside [{lookahead_lo:g}, "
+                f"{lookahead_hi:g}] s and [{gain_lo:g}, {gain_hi:g}] (runtime error)"
+            )
+            return
+        self.motion.servo_l(self._tcp_shift.model_pose(pose), lookahead_s, gain)
 
     def speed_l(self, twist: np.ndarray, acceleration: float, time_s: float) -> None:
         model_twist = self._tcp_shift.model_twist(twist, self.twin.tcp_pose_matrix()[1])

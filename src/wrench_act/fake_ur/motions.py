@@ -32,6 +32,10 @@ class MotionSettings:
     movel_rad_per_m: float = 4.0
     # servoL's speed limit (m/s, rad/s): it tracks its targets as fast as the arm allows.
     servo_speed: tuple[float, float] = (3.14, 3.14)
+    # The ranges a UR controller accepts for servoL's lookahead time (s) and gain; outside them its servoj raises
+    # a runtime error and the program stops.
+    servo_lookahead_range_s: tuple[float, float] = (0.03, 0.2)
+    servo_gain_range: tuple[float, float] = (100.0, 2000.0)
     # stopl's deceleration when none is given (m/s^2), and speedl's acceleration (m/s^2).
     default_deceleration_m_s2: float = 10.0
     default_acceleration_m_s2: float = 0.25
@@ -49,6 +53,7 @@ class ArmMotion:
         self.twist = np.zeros(6)  # the commanded TCP twist of a position motion
         self.goal: np.ndarray | None = None  # movel / servoL target pose (6,)
         self._goal_speed = (0.25, 1.0)  # m/s, rad/s
+        self._servo_gain, self._servo_lookahead_s = 300.0, 0.1  # the latest servoL's (1/s^2, s)
         self._movel_deadline_s = 0.0  # controller time by which the current movel is done (s)
         self._speed_target = np.zeros(6)
         self._speed_acc = settings.default_acceleration_m_s2
@@ -98,11 +103,16 @@ class ArmMotion:
         duration_s = max(distance_m / self._goal_speed[0], angle_rad / self._goal_speed[1])
         self._movel_deadline_s = now_s + duration_s + self.settings.movel_margin_s
 
-    def servo_l(self, pose: np.ndarray) -> None:
+    def servo_l(self, pose: np.ndarray, lookahead_s: float, gain: float) -> None:
+        """Servo towards `pose` (6,) from the present twist: the TCP accelerates at `gain` (1/s^2) times the target
+        minus where the TCP will be in `lookahead_s` at its present twist. A spring of damping ratio
+        lookahead * sqrt(gain) / 2 (0.87 at gain 300 and 0.1 s) that trails a target moving at constant speed by
+        `lookahead_s`; a high gain with a short lookahead rings, as UR's manual warns."""
         if self.mode == "force":
             self.end_force_mode()
         self.goal = np.asarray(pose, dtype=float)
         self._goal_speed = self.settings.servo_speed
+        self._servo_gain, self._servo_lookahead_s = float(gain), float(lookahead_s)
         self.mode = "servo"
 
     def speed_l(self, twist: np.ndarray, acceleration_m_s2: float, duration_s: float, now_s: float) -> None:
@@ -145,7 +155,9 @@ class ArmMotion:
             zero = np.zeros(6)
             twin.step(lambda *_: zero)
             return
-        if self.mode in ("movel", "servo") and self.goal is not None:
+        if self.mode == "servo" and self.goal is not None:
+            self._servo(dt_s)
+        elif self.mode == "movel" and self.goal is not None:
             self._track_goal(now_s)
         elif self.mode == "speed":
             target = self._speed_target if now_s < self._speed_until_s else np.zeros(6)
@@ -158,6 +170,15 @@ class ArmMotion:
             self.twist = np.zeros(6)
         twin.step_twist(self.twist)
 
+    def _servo(self, dt_s: float) -> None:
+        pos, rot = self.twin.tcp_pose_matrix()
+        error = np.concatenate([self.goal[:3] - pos, rotation_error(rotvec_to_matrix(self.goal[3:]), rot)])
+        gain, lookahead_s = self._servo_gain, self._servo_lookahead_s
+        twist = self.twist + dt_s * gain * (error - lookahead_s * self.twist)
+        self.twist = np.concatenate(
+            [clip_norm(twist[:3], self._goal_speed[0]), clip_norm(twist[3:], self._goal_speed[1])]
+        )
+
     def _track_goal(self, now_s: float) -> None:
         s = self.settings
         pos, rot = self.twin.tcp_pose_matrix()
@@ -169,8 +190,8 @@ class ArmMotion:
         arrived = (
             np.linalg.norm(error[:3]) < s.arrive_tolerance_m and np.linalg.norm(error[3:]) < s.arrive_tolerance_rad
         )
-        if self.mode == "movel" and not arrived and now_s > self._movel_deadline_s:
+        if not arrived and now_s > self._movel_deadline_s:
             self._log_event(f"movel ended {np.linalg.norm(error[:3]) * 1e3:.1f} mm from its target")
             arrived = True
-        if self.mode == "movel" and arrived:
+        if arrived:
             self.halt()
