@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_driver_loop import fake  # noqa: E402
 
+from wrench_act.drivers.config_ur_rtde import LeaderSettings  # noqa: E402
 from wrench_act.provenance import write_result  # noqa: E402
 
 FOLLOWER, LEADER = "127.0.0.73", "127.0.0.74"
@@ -45,15 +46,15 @@ def dashboard(host: str, command: str) -> str:
     return send(host, command)
 
 
-def grip_step(path: str, stiffness_n_m: float, seconds: float, calibration_dir: Path) -> dict:
+def grip_step(path: str, stiffness_n_m: float, seconds: float, calibration_dir: Path, servo: dict) -> dict:
     """Teleoperate at 50 Hz, grip the handle at `GRIP_AT_S` (`stiffness_n_m`, `GRIP_DAMPING_NS_M`); the
-    follower's response on force path `path`."""
-    from wrench_act.drivers.config_ur_rtde import LeaderSettings, LeaderStreamSettings, UrRtdeSettings
+    follower's response on force path `path`, the leader's servoL at `servo` (lookahead s, gain)."""
+    from wrench_act.drivers.config_ur_rtde import LeaderStreamSettings, UrRtdeSettings
     from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
     from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
     stream = LeaderStreamSettings(host="127.0.0.1", port=STREAM_PORT)
-    leader = LeaderSettings(sensor_stale_after_s=0.3, leader_stream=stream, **LOOSE)
+    leader = LeaderSettings(sensor_stale_after_s=0.3, leader_stream=stream, **servo, **LOOSE)
     follower = UrRtdeSettings(
         max_stream_age_s=0.5,
         payload_mass_kg=1.05,
@@ -121,8 +122,18 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=4.0)
     parser.add_argument("--runs", type=int, default=3, help="runs of each case, the paths alternating")
     parser.add_argument("--stiffness", type=float, nargs="+", default=[1000.0, 2000.0, 4000.0], help="grip, N/m")
+    parser.add_argument("--servo_lookahead_s", type=float, default=LeaderSettings.servo_lookahead_s)
+    parser.add_argument("--servo_gain", type=float, default=LeaderSettings.servo_gain)
+    parser.add_argument(
+        "--servo_velocity_lead", action=argparse.BooleanOptionalAction, default=LeaderSettings.servo_velocity_lead
+    )
     parser.add_argument("--out", type=Path, default=Path("results/bilateral_loop/fake_pair.json"))
     a = parser.parse_args()
+    servo = {
+        "servo_lookahead_s": a.servo_lookahead_s,
+        "servo_gain": a.servo_gain,
+        "servo_velocity_lead": a.servo_velocity_lead,
+    }
     cases = [(path, k) for k in a.stiffness for _ in range(a.runs) for path in ("stream", "recorder")]
     with tempfile.TemporaryDirectory() as tmp, ExitStack() as stack:
         tmp = Path(tmp)
@@ -130,7 +141,7 @@ def main() -> None:
         stack.enter_context(
             fake(LEADER, tmp / "leader.log", "--role", "leader", "--follower_host", FOLLOWER, "--person", "idle")
         )
-        runs = [grip_step(path, k, a.seconds, tmp / "calibration") for path, k in cases]
+        runs = [grip_step(path, k, a.seconds, tmp / "calibration", servo) for path, k in cases]
     for run in runs:
         print({k: v for k, v in run.items() if k != "samples"})
     keys = (
@@ -159,6 +170,7 @@ def main() -> None:
         a.out,
         {
             "grip": {"offset_m": GRIP_OFFSET_M, "damping_ns_m": GRIP_DAMPING_NS_M},
+            "leader_servo": servo,
             "summary_medians": summary,
             "runs": runs,
         },

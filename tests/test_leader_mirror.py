@@ -8,6 +8,8 @@ from wrench_act.control.leader_mirror import (
     MirrorLimits,
     MirrorTarget,
     follower_pose_in_leader_base,
+    follower_twist_in_leader_base,
+    lead_by_lookahead,
 )
 from wrench_act.spatial import rotvec_to_matrix
 
@@ -59,6 +61,23 @@ def test_mirrored_pose_uses_the_inverse_of_the_wrench_mapping() -> None:
     r = rotvec_to_matrix(rotvec)
     np.testing.assert_allclose(r @ leader[:3], follower[:3], atol=1e-12)
     np.testing.assert_allclose(r @ rotvec_to_matrix(leader[3:]), rotvec_to_matrix(follower[3:]), atol=1e-12)
+
+
+def test_the_servo_target_leads_by_where_the_follower_will_be_a_lookahead_ahead() -> None:
+    """A follower moving at 0.1 m/s along x and turning at 0.5 rad/s about the base z axis is, 0.1 s later, 10 mm
+    further along x and turned 0.05 rad about base z: the led target is that pose."""
+    twist = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.5])
+    led = lead_by_lookahead(START, twist, 0.1)
+    np.testing.assert_allclose(led[:3], START[:3] + [0.01, 0.0, 0.0], atol=1e-12)
+    turned = rotvec_to_matrix(np.array([0.0, 0.0, 0.05])) @ rotvec_to_matrix(START[3:])
+    np.testing.assert_allclose(rotvec_to_matrix(led[3:]), turned, atol=1e-12)
+
+
+def test_the_followers_twist_is_mapped_into_the_leader_base_like_its_pose() -> None:
+    """With the leader's base turned 90 deg about z, a follower moving along its +y moves along the leader's +x."""
+    r = rotvec_to_matrix(np.array([0.0, 0.0, np.pi / 2]))
+    twist = follower_twist_in_leader_base(np.array([0.0, 0.2, 0.0, 0.0, 0.3, 0.0]), r)
+    np.testing.assert_allclose(twist, [0.2, 0.0, 0.0, 0.3, 0.0, 0.0], atol=1e-12)
 
 
 @pytest.mark.parametrize("step_s", [0.001, 0.5], ids=["shorter_than_a_period", "longer_than_the_dead_man"])

@@ -145,6 +145,28 @@ def test_leader_mirrors_the_follower_moving_under_the_handle_push(pair) -> None:
     assert np.linalg.norm(leader[:3] - follower[:3]) < 0.003, f"leader {leader[:3]} vs follower {follower[:3]}"
 
 
+def test_the_leader_stays_on_a_follower_moving_under_the_handle_push(pair) -> None:
+    """servoL trails a moving pose by its lookahead (0.1 s: 15 mm at 0.15 m/s); led by the lookahead along the
+    follower's velocity, the leader's TCP stays on the follower's while it moves."""
+    teleop, robot = pair
+    dashboard(LEADER, "fake push 3 0 0 0 0 0")
+    gaps_m, speeds_m_s = [], []
+    try:
+        for _ in range(40):
+            robot.send_action(teleop.get_action())
+            follower, leader = teleop.arm.read_follower_state(), teleop.arm.read_state()
+            gaps_m.append(float(np.linalg.norm(leader.tcp_pose[:3] - follower.tcp_pose[:3])))
+            speeds_m_s.append(float(np.linalg.norm(follower.tcp_twist[:3])))
+            time.sleep(PERIOD_S)
+    finally:
+        dashboard(LEADER, "fake push 0 0 0 0 0 0")
+    moving = np.array(speeds_m_s) > 0.05
+    assert moving.sum() >= 10, f"the follower hardly moved (speeds {np.round(speeds_m_s, 3)})"
+    trailing_m = LOOSE_LEADER.servo_lookahead_s * float(np.median(np.array(speeds_m_s)[moving]))
+    gap_m = float(np.median(np.array(gaps_m)[moving]))
+    assert gap_m < 0.3 * trailing_m, f"the leader trails by {gap_m * 1e3:.1f} mm (unled: {trailing_m * 1e3:.1f} mm)"
+
+
 @pytest.mark.parametrize(
     ("command", "error_type", "named"),
     [
@@ -389,6 +411,15 @@ def _grip_step(teleop, robot, stiffness_n_m: float, seconds: float = 3.0) -> tup
     dashboard(LEADER, "fake grip off")
     x, last = np.array(xs) * 1e3, round(1.0 / PERIOD_S)
     return float(x[-last:].mean() - x[:grip_index].mean()), float(np.ptp(x[-last:]))
+
+
+def test_a_hand_gripping_the_handle_at_1000_n_m_settles_through_the_500_hz_stream(pair) -> None:
+    """A hand grips the handle at 1,000 N/m, 1 cm along +x (a 10 N push at first), and holds still: through the
+    leader's 500 Hz wrench stream the pair follows it and comes to rest, without a limit cycle."""
+    teleop, robot = pair
+    moved_mm, peak_to_peak_mm = _grip_step(teleop, robot, 1000.0)
+    assert peak_to_peak_mm < 1.0, f"the pair still moves {peak_to_peak_mm:.1f} mm peak to peak"
+    assert 7.0 < moved_mm < 12.0, f"the follower moved {moved_mm:.1f} mm toward the hand 10 mm away"
 
 
 def test_a_gripping_hand_limit_cycles_through_the_recorder_s_50_hz_path(calibration_dir, make_follower) -> None:

@@ -24,6 +24,26 @@ def follower_pose_in_leader_base(follower_pose: np.ndarray, r_follower_leader: n
     return np.concatenate([r.T @ pose[:3], matrix_to_rotvec(r.T @ rotvec_to_matrix(pose[3:]))])
 
 
+def follower_twist_in_leader_base(follower_twist: np.ndarray, r_follower_leader: np.ndarray) -> np.ndarray:
+    """(6,) the follower's TCP twist (m/s, rad/s; follower base frame) expressed in the leader's base frame."""
+    r = np.asarray(r_follower_leader, dtype=float)
+    twist = np.asarray(follower_twist, dtype=float)
+    return np.concatenate([r.T @ twist[:3], r.T @ twist[3:]])
+
+
+def lead_by_lookahead(target_pose: np.ndarray, twist: np.ndarray, lookahead_s: float) -> np.ndarray:
+    """(6,) the servo target `target_pose` (m, rad) moved ahead by `lookahead_s` (s) along `twist` (6,) (m/s,
+    rad/s; the same frame).
+
+    servoj accelerates toward `gain * (target - (pose + lookahead * velocity))`: chasing a pose alone, it trails a
+    moving pose by the lookahead. Leading the target by the same lookahead along the followed pose's velocity
+    makes it track position and velocity both, which removes that lag from the bilateral loop.
+    """
+    target, lead = np.asarray(target_pose, dtype=float), lookahead_s * np.asarray(twist, dtype=float)
+    rotation = rotvec_to_matrix(lead[3:]) @ rotvec_to_matrix(target[3:])
+    return np.concatenate([target[:3] + lead[:3], matrix_to_rotvec(rotation)])
+
+
 # The re-aligning target has arrived on the follower's pose within these (m, rad).
 ARRIVED_M, ARRIVED_RAD = 1e-6, 1e-5
 
@@ -95,4 +115,3 @@ class MirrorTarget:
             left_m, left_rad = self._distance(goal[:3], goal_rotation)
             self.aligned = left_m <= ARRIVED_M and left_rad <= ARRIVED_RAD
         return np.concatenate([self.position, matrix_to_rotvec(self.rotation)])
-

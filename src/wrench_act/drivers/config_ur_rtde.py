@@ -134,6 +134,9 @@ class LeaderSettings:
     # servoL at 500 Hz: lookahead (s) in [0.03, 0.2], gain in [100, 2000] (ur_rtde's real-time guide: 0.1, 600).
     servo_lookahead_s: float = 0.1
     servo_gain: float = 300.0
+    # Lead the servo target by the lookahead along the follower's TCP velocity, so that servoL tracks the
+    # follower's velocity as well as its pose instead of trailing it by the lookahead (docs/bilateral_delays.md).
+    servo_velocity_lead: bool = True
     # The slow moveL to the follower's pose before mirroring starts (m/s, m/s^2).
     approach_speed_m_s: float = 0.05
     approach_acceleration_m_s2: float = 0.5

@@ -47,6 +47,8 @@ from wrench_act.control.leader_mirror import (
     MirrorLimits,
     MirrorTarget,
     follower_pose_in_leader_base,
+    follower_twist_in_leader_base,
+    lead_by_lookahead,
 )
 from wrench_act.drivers.config_ur_rtde import LeaderSettings
 from wrench_act.drivers.leader_stream import LeaderStreamSender
@@ -333,6 +335,13 @@ class UrRtdeLeaderArm:
                 except MirrorJumpError as exc:
                     problem = ControllerFault(Fault.MIRROR_JUMP, f"{exc}; reconnect to re-align with the slow moveL")
                 else:
+                    twist = np.asarray(follower.getActualTCPSpeed(), dtype=float)
+                    if not np.all(np.isfinite(twist)):
+                        problem = ControllerFault(Fault.READ_FAILED, f"the follower reported a TCP speed of {twist}")
+                    elif s.servo_velocity_lead and mirror.aligned:
+                        twist = follower_twist_in_leader_base(twist, self._r_follower_leader)
+                        target = lead_by_lookahead(target, twist, s.servo_lookahead_s)
+                if problem is None:
                     speed, acceleration = SERVO_SPEED_UNUSED, SERVO_ACCELERATION_UNUSED
                     if not c.servoL(list(target), speed, acceleration, period_s, s.servo_lookahead_s, s.servo_gain):
                         problem = ControllerFault(Fault.COMMAND_REFUSED, "the leader controller refused servoL")
