@@ -146,10 +146,10 @@ def test_leader_mirrors_the_follower_moving_under_the_handle_push(pair) -> None:
 
 
 def test_the_leader_stays_on_a_follower_moving_under_the_handle_push(pair) -> None:
-    """servoL trails a moving pose by its lookahead (0.1 s: 15 mm at 0.15 m/s); led by the lookahead along the
-    follower's velocity, the leader's TCP stays on the follower's while it moves."""
+    """servoL trails a moving pose by its lookahead (0.1 s: 8 mm at the 0.08 m/s a 6 N push reaches); led by the
+    lookahead along the follower's velocity, the leader's TCP stays on the follower's while it moves."""
     teleop, robot = pair
-    dashboard(LEADER, "fake push 3 0 0 0 0 0")
+    dashboard(LEADER, "fake push 6 0 0 0 0 0")
     gaps_m, speeds_m_s = [], []
     try:
         for _ in range(40):
@@ -160,7 +160,7 @@ def test_the_leader_stays_on_a_follower_moving_under_the_handle_push(pair) -> No
             time.sleep(PERIOD_S)
     finally:
         dashboard(LEADER, "fake push 0 0 0 0 0 0")
-    moving = np.array(speeds_m_s) > 0.05
+    moving = np.array(speeds_m_s) > 0.03
     assert moving.sum() >= 10, f"the follower hardly moved (speeds {np.round(speeds_m_s, 3)})"
     trailing_m = LOOSE_LEADER.servo_lookahead_s * float(np.median(np.array(speeds_m_s)[moving]))
     gap_m = float(np.median(np.array(gaps_m)[moving]))
