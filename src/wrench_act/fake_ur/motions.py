@@ -53,7 +53,7 @@ class ArmMotion:
         self.twist = np.zeros(6)  # the commanded TCP twist of a position motion
         self.goal: np.ndarray | None = None  # movel / servoL target pose (6,)
         self._goal_speed = (0.25, 1.0)  # m/s, rad/s
-        self._servo_gain, self._servo_lookahead_s = 300.0, 0.1  # the latest servoL's (1/s^2, s)
+        self._servo_gain, self._servo_lookahead_s = 0.0, 0.0  # set by each servo_l (1/s^2, s)
         self._movel_deadline_s = 0.0  # controller time by which the current movel is done (s)
         self._speed_target = np.zeros(6)
         self._speed_acc = settings.default_acceleration_m_s2
