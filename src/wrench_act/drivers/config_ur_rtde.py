@@ -3,6 +3,8 @@ handle, and the process each driver runs in. Units are in the field names."""
 
 from dataclasses import dataclass, field
 
+from wrench_act.drivers.ur.constants import SERVO_GAIN_RANGE, SERVO_LOOKAHEAD_RANGE_S
+
 
 @dataclass
 class DriverProcessSettings:
@@ -131,7 +133,8 @@ class LeaderSettings:
     torque_deadband_nm: float = 0.02
     force_scale: float = 1.0
     torque_scale: float = 1.0
-    # servoL at 500 Hz: lookahead (s) in [0.03, 0.2], gain in [100, 2000] (ur_rtde's real-time guide: 0.1, 600).
+    # servoL at 500 Hz: lookahead (s) and gain within SERVO_LOOKAHEAD_RANGE_S and SERVO_GAIN_RANGE (ur_rtde's
+    # real-time guide: 0.1, 600).
     servo_lookahead_s: float = 0.1
     servo_gain: float = 300.0
     # Lead the servo target by the lookahead along the follower's TCP velocity, so that servoL tracks the
@@ -180,10 +183,13 @@ class LeaderSettings:
     leader_stream: LeaderStreamSettings | None = field(default_factory=LeaderStreamSettings)
 
     def __post_init__(self) -> None:
-        if not 0.03 <= self.servo_lookahead_s <= 0.2:
-            raise ValueError(f"servo_lookahead_s must lie in [0.03, 0.2] s, got {self.servo_lookahead_s}")
-        if not 100.0 <= self.servo_gain <= 2000.0:
-            raise ValueError(f"servo_gain must lie in [100, 2000], got {self.servo_gain}")
+        (lookahead_lo, lookahead_hi), (gain_lo, gain_hi) = SERVO_LOOKAHEAD_RANGE_S, SERVO_GAIN_RANGE
+        if not lookahead_lo <= self.servo_lookahead_s <= lookahead_hi:
+            raise ValueError(
+                f"servo_lookahead_s must lie in [{lookahead_lo:g}, {lookahead_hi:g}] s, got {self.servo_lookahead_s}"
+            )
+        if not gain_lo <= self.servo_gain <= gain_hi:
+            raise ValueError(f"servo_gain must lie in [{gain_lo:g}, {gain_hi:g}], got {self.servo_gain}")
         for name in ("counts_per_force", "counts_per_torque", "sensor_rdt_rate_hz"):
             value = getattr(self, name)
             if value is not None and not value > 0:

@@ -10,6 +10,7 @@ from typing import Literal
 
 import numpy as np
 
+from wrench_act.drivers.ur.constants import SERVO_GAIN_RANGE, SERVO_LOOKAHEAD_RANGE_S
 from wrench_act.fake_ur.control_script import ForceModeCommand
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.spatial import clip_norm, rotation_error, rotvec_to_matrix
@@ -34,8 +35,8 @@ class MotionSettings:
     servo_speed: tuple[float, float] = (3.14, 3.14)
     # The ranges a UR controller accepts for servoL's lookahead time (s) and gain; outside them its servoj raises
     # a runtime error and the program stops.
-    servo_lookahead_range_s: tuple[float, float] = (0.03, 0.2)
-    servo_gain_range: tuple[float, float] = (100.0, 2000.0)
+    servo_lookahead_range_s: tuple[float, float] = SERVO_LOOKAHEAD_RANGE_S
+    servo_gain_range: tuple[float, float] = SERVO_GAIN_RANGE
     # stopl's deceleration when none is given (m/s^2), and speedl's acceleration (m/s^2).
     default_deceleration_m_s2: float = 10.0
     default_acceleration_m_s2: float = 0.25

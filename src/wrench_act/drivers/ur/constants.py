@@ -12,6 +12,10 @@ ALL_COMPLIANT = (1,) * 6
 
 # servoL ignores its speed and acceleration arguments (URScript manual); they are passed as these.
 SERVO_SPEED_UNUSED, SERVO_ACCELERATION_UNUSED = 0.5, 0.5
+# The ranges the controller accepts for servoL's lookahead time (s) and gain; ur_rtde refuses values outside them,
+# and the controller's servoj stops the program on them.
+SERVO_LOOKAHEAD_RANGE_S = (0.03, 0.2)
+SERVO_GAIN_RANGE = (100.0, 2000.0)
 
 # The stream counts as silent once no new controller timestamp has arrived for this many driver periods: nothing is
 # written then (a write on a dead link makes ur_rtde reconnect inside the call).
