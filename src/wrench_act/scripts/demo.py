@@ -189,7 +189,7 @@ class DemoConfig:
             )
         policy = json.loads(self.train_config.read_text()).get("policy", {})
         chunk_size = int(self.recipe.train_overrides.get("policy.chunk_size", policy.get("chunk_size", 100)))
-        cameras = policy.get("camera_names", list(CAMERA_NAMES))
+        cameras = self.recipe.train_overrides.get("policy.camera_names", policy.get("camera_names", list(CAMERA_NAMES)))
         if self.backbone == "shared":
             spec = shared_backbone_spec(self.recipes)
             if (spec.camera_height, spec.camera_width) != (self.camera_height, self.camera_width):
