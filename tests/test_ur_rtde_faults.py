@@ -25,7 +25,7 @@ from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
 from wrench_act.fake_ur.controller import FakeURSettings
 from wrench_act.robots.ur5e_follower import UR5eFollowerConfig
-from wrench_act.safety import SafetyLimits
+from wrench_act.safety import ContactForceLimitError, SafetyLimits
 
 HOST = "127.0.0.22"
 PERIOD_S = 0.02
@@ -346,6 +346,64 @@ def test_a_collision_above_the_controller_s_force_limit_is_its_protective_stop(f
     assert isinstance(error, SafetyFaultError) and "protective stop" in str(error), f"{type(error).__name__}: {error}"
     assert "tool force" in dashboard(HOST, "fake last_event")
     assert_force_mode_ended()
+    robot.disconnect()
+
+
+def contact_limited_follower(make_follower, hold_s: float, driver: UrRtdeSettings = DRIVER):
+    """A follower in force mode on a fresh scene whose driver stops force mode once the measured contact force
+    stays above 20 N for `hold_s` (s)."""
+    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
+    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
+    robot = make_follower(
+        backend="ur_rtde",
+        robot_ip=HOST,
+        ur_rtde=driver,
+        camera_configs=fake_ur_cameras(HOST, 32, 32),
+        safety=SafetyLimits(max_contact_force_n=20.0, contact_force_hold_s=hold_s),
+    )
+    for _ in range(5):
+        robot.send_action(action())
+        time.sleep(PERIOD_S)
+    return robot
+
+
+def test_a_contact_force_held_over_the_driver_s_limit_stops_force_mode_naming_it(fake, make_follower) -> None:
+    """Something pushes the tool up with 30 N, above the driver's 20 N contact limit and below the controller's
+    150 N: once it has lasted the 0.1 s hold, the driver itself stops force mode and says which force it read."""
+    robot = contact_limited_follower(make_follower, hold_s=0.1)
+    assert dashboard(HOST, "fake lean 0 0 30").startswith("fake:")
+    try:
+        error, latency_s = first_error(robot)
+    finally:
+        dashboard(HOST, "fake lean 0 0 0")
+    print(f"30 N held: {type(error).__name__} after {latency_s * 1e3:.0f} ms: {error}")
+    assert isinstance(error, ContactForceLimitError), f"{type(error).__name__}: {error}"
+    assert "stayed above 20 N" in str(error), str(error)
+    assert latency_s >= 0.1, "the stop came before the force had lasted the hold"
+    assert_force_mode_ended()
+    robot.disconnect()
+
+
+def test_a_stalled_controller_stream_does_not_count_as_a_sustained_contact_force(fake, make_follower) -> None:
+    """The controller's stream stalls (the fake stopped for 0.6 s, SIGSTOP) just after a 30 N push began: the
+    driver reads the same over-limit sample again and again, but the force lasted about 0.1 s of the controller's
+    clock, not the 0.3 s hold. The hold is timed between measurements, so force mode stays on. Timed on the host's
+    clock between reads, one sample read across the stall stopped it."""
+    stall_s = 0.6
+    driver = replace(DRIVER, max_stream_age_s=2.0 * stall_s)  # the stall under test is not a stale-stream fault
+    robot = contact_limited_follower(make_follower, hold_s=0.3, driver=driver)
+    assert dashboard(HOST, "fake lean 0 0 30").startswith("fake:")
+    wait_until(lambda: abs(robot.get_observation()["ft.fz"]) > 20.0, 0.1, "the driver to read the push")
+    os.kill(fake.pid, signal.SIGSTOP)
+    try:
+        time.sleep(stall_s)
+    finally:
+        os.kill(fake.pid, signal.SIGCONT)
+        dashboard(HOST, "fake lean 0 0 0")
+    for _ in range(10):
+        robot.send_action(action())  # raises if the driver stopped force mode meanwhile
+        time.sleep(PERIOD_S)
+    assert fake_status()["motion"] == "force", "force mode should still run after the stall"
     robot.disconnect()
 
 

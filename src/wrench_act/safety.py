@@ -117,7 +117,8 @@ class WrenchSafetyLayer:
 
     def check_contact(self, measured_wrench: np.ndarray, over_since_s: float | None, now_s: float) -> float | None:
         """The time since which the measured force (6,) (N, Nm) has been over the limit (None: it is not), given
-        the previous one; raises `ContactForceLimitError` once it has been over for `contact_force_hold_s`."""
+        the previous one; raises `ContactForceLimitError` once it has been over for `contact_force_hold_s`. Its
+        message says what was measured; the arm that stops adds what became of the motion."""
         lim = self.limits
         force = np.asarray(measured_wrench[:3], dtype=float)
         norm = float(np.sqrt(force @ force))
@@ -127,7 +128,7 @@ class WrenchSafetyLayer:
         if now_s - since >= lim.contact_force_hold_s:
             raise ContactForceLimitError(
                 f"measured contact force {norm:.0f} N stayed above {lim.max_contact_force_n:.0f} N for "
-                f"{(now_s - since) * 1e3:.0f} ms; force mode stopped"
+                f"{(now_s - since) * 1e3:.0f} ms"
             )
         return since
 

@@ -200,8 +200,9 @@ class TwinFollowerArm:
             try:
                 self.loop.check_contact(twin.measured_wrench, twin.time_s)
             except ContactForceLimitError as exc:
-                self._stop_on_fault(exc)
-                raise
+                fault = ContactForceLimitError(f"{exc}; force mode stopped")
+                self._stop_on_fault(fault)
+                raise fault from None
         self._total_time_s += duration_s
 
     def _stop_on_fault(self, fault: SafetyFaultError) -> None:

@@ -305,7 +305,9 @@ class UrRtdeFollowerArm:
         if fault is not None:
             return diagnose(fault, self._receive, self._diagnosis_wait_s)
         try:
-            self.loop.check_contact(state.tcp_wrench, start_s)
+            # Timed on the controller's clock between measurements: one sample read again across a stall is not
+            # a force that lasted.
+            self.loop.check_contact(state.tcp_wrench, state.time_s)
         except ContactForceLimitError as exc:
             return ControllerFault(Fault.CONTACT_FORCE, str(exc))
         with self._lock:
