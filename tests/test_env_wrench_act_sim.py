@@ -73,6 +73,30 @@ def test_env_episode_log_records_success_and_99th_percentile_contact_force(tmp_p
     assert record["outcome"]["lateral_error_mm"] > 16.0
 
 
+def test_the_step_log_follows_the_peg_from_above_the_block_down_onto_it(tmp_path) -> None:
+    """`step_log` records every step of an episode: the action taken, what the arm measured and where the task's
+    objects are, so a failed rollout can be read step by step."""
+    log = tmp_path / "steps.jsonl"
+    cfg = WrenchActSimEnvConfig(camera_height=H, camera_width=W, episode_length=150, step_log=str(log))
+    vec = cfg.create_envs(1)["wrench_act_sim"][0]
+    press_down = np.array([[0.0, 0.0, -15.0, 0.0, 0.0, 0.0, 1.0]])
+    try:
+        vec.reset(seed=[4])  # the peg comes down flat on the block's top, 16 mm clear of the hole's edge
+        for _ in range(150):
+            vec.step(press_down)
+    finally:
+        vec.close()
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert [r["step"] for r in records] == list(range(1, 151)) and {r["seed"] for r in records} == {4}
+    assert all(r["action"] == press_down[0].tolist() for r in records)
+    first, last = records[0], records[-1]
+    height_above_hole_m = [r["goal"]["peg_tip"][2] - r["goal"]["hole_top"][2] for r in (first, last)]
+    assert height_above_hole_m[0] > 0.01  # starts well above the block
+    assert height_above_hole_m[1] == pytest.approx(0.0, abs=1e-3)  # ends on its top
+    assert abs(last["tcp_wrench"][2]) == pytest.approx(15.0, rel=0.1)  # pressing with the commanded 15 N
+    assert last["outcome"]["lateral_error_mm"] > 16.0
+
+
 def test_a_batch_runs_each_seeded_episode_once_and_no_unseeded_episode_after_it(tmp_path) -> None:
     """lerobot-eval steps a batch until its slowest episode ends: a finished sub-env stays frozen (no autoreset
     into an unseeded episode that would land in the episode log) until the next rollout's reset."""

@@ -35,6 +35,9 @@ class WrenchActSimEnvConfig(FollowerSettings, EnvConfig):
     episode_length: int | None = None
     # Append one JSON line per finished episode here (success, 99th-percentile contact force, ...); "" = off.
     episode_log: str = ""
+    # Diagnostics: append one JSON line per step here (seed, step, action, TCP pose and measured wrench, the task's
+    # goal positions and outcome measures; m, rad, N, Nm, base frame); "" = off.
+    step_log: str = ""
     # Oracle perception, never a default: also observe `environment_state`, the task's object positions from the
     # simulator (LeRobot's `observation.environment_state`), for a policy trained on `--oracle_state` data.
     oracle_state: bool = False

@@ -91,12 +91,30 @@ class WrenchActSimEnv(gym.Env):
         self._steps += 1
         obs = self._observation()
         self._success = self._success or self._arm.twin.is_success()
+        if self.config.step_log:
+            self._log_step(action)
         terminated = self._success
         truncated = not terminated and self._steps >= self._max_steps
         info = {"is_success": self._success}
         if terminated or truncated:
             info.update(self._episode_summary())
         return obs, float(self._success), terminated, truncated, info
+
+    def _log_step(self, action: np.ndarray) -> None:
+        twin, state = self._arm.twin, self._arm.read_state()
+        record = {
+            "seed": self._seed,
+            "step": self._steps,
+            "action": np.round(action, 4).tolist(),
+            "tcp_pose": np.round(state.tcp_pose, 5).tolist(),
+            "tcp_wrench": np.round(state.tcp_wrench, 3).tolist(),
+            "goal": {name: np.round(value, 5).tolist() for name, value in twin.goal().items()},
+            "outcome": twin.outcome(),
+        }
+        path = Path(self.config.step_log)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("a") as f:
+            f.write(json.dumps(record) + "\n")
 
     def _episode_summary(self) -> dict:
         forces = np.asarray(self._force_norms)
