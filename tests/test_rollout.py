@@ -93,7 +93,8 @@ def test_rollout_runs_the_checkpoint_on_the_onnxruntime_engine_at_50_hz_sync(che
 @REAL_TIME_ON_SHARED_CORES
 def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoint: Path, tmp_path: Path) -> None:
     """The same command on `--robot.backend=ur_rtde`: the unmodified ur_rtde wheel, the driver process, the fake's
-    cameras; at the end force mode is stopped on the controller."""
+    cameras; between its two episodes the F/T sensor is re-zeroed at rest; at the end force mode is stopped on the
+    controller."""
     robot = json.loads((CONFIGS / "record_fake_pair.json").read_text())["robot"]  # the shipped fake-pair robot
     robot.update(robot_ip=FAKE_HOST, camera_height=HEIGHT, camera_width=WIDTH)
     for camera in robot["cameras"].values():
@@ -103,14 +104,20 @@ def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoi
     config_path = tmp_path / "rollout_fake.json"
     config_path.write_text(json.dumps({"robot": robot}))
     with fake_ur(FAKE_HOST, tmp_path / "fake_ur.log", "--camera-width", str(WIDTH)):
-        args = [a for a in rollout_args(checkpoint, tmp_path / "rollout", tmp_path / "timing.json", 1, 1.0)
+        args = [a for a in rollout_args(checkpoint, tmp_path / "rollout", tmp_path / "timing.json", 2, 1.0)
                 if not a.startswith(("--robot.type", "--robot.camera"))]
-        proc = run_cli("wrench-act-rollout", f"--config_path={config_path}", *args, "--inference.mode=async")
-        status = dashboard(FAKE_HOST, "fake status")
+        proc = run_cli(
+            "wrench-act-rollout", f"--config_path={config_path}", *args, "--inference.mode=async",
+            "--dataset.reset_time_s=1.0",
+        )  # fmt: skip
+        words = dashboard(FAKE_HOST, "fake status").split()[1:]
     assert proc.returncode == 0, proc.stdout[-4000:]
-    (episode,) = json.loads((tmp_path / "timing.json").read_text())["episodes"]
-    assert_rollout_dataset(tmp_path / "rollout", episodes=1, frames=episode["steps"])
-    assert "motion force" not in status, f"force mode outlived the rollout: {status}"
+    episodes = json.loads((tmp_path / "timing.json").read_text())["episodes"]
+    assert_rollout_dataset(tmp_path / "rollout", episodes=2, frames=sum(e["steps"] for e in episodes))
+    status = dict(zip(words[::2], words[1::2], strict=False))
+    assert status["motion"] != "force", f"force mode outlived the rollout: {status}"
+    # Zeroed on connect, and again after the reset phase, the arm released to zero wrench and come to rest.
+    assert status["ft_zeroings"] == "2", proc.stdout[-4000:]
 
 
 def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(checkpoint: Path, tmp_path: Path) -> None:

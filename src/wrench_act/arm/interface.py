@@ -151,3 +151,13 @@ class ResettableScene(Protocol):
 
     def reset_scene(self, seed: int | None) -> None:
         """A new scene from `seed` (None: the next one), force mode re-entered at rest holding zero wrench."""
+
+
+@runtime_checkable
+class RezeroableForceSensor(Protocol):
+    """Optional follower capability: the controller's F/T sensor drifts (with temperature) and is re-zeroed at rest
+    between episodes. A real arm has it; the twin's sensor does not drift."""
+
+    def rezero_force_sensor(self) -> None:
+        """Zero the F/T sensor with the tool at rest and unloaded, force mode re-entered on zero wrench after it;
+        refused (`ZeroingRefusedError`, the old zero kept, force mode on) while the tool moves or reads a load."""

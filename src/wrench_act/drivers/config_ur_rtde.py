@@ -21,7 +21,8 @@ class DriverProcessSettings:
     # driver loop's own dead-man and the controller's watchdog end force mode within 0.1 s).
     reply_timeout_s: float = 0.4
     # Bound on a call that moves the arm through a sequence at approach speed: the leader's handle calibration
-    # (five orientations, about 20 s at the defaults) and its alignment move to the follower's pose.
+    # (five orientations, about 20 s at the defaults) and its alignment move to the follower's pose; also the
+    # follower's F/T re-zeroing (blocking script commands).
     motion_timeout_s: float = 120.0
 
     def __post_init__(self) -> None:
@@ -64,7 +65,8 @@ class UrRtdeSettings:
     max_cycle_gap_s: float = 0.1
     # The controller's stream is stale when its timestamp has not advanced for this long (s).
     max_stream_age_s: float = 0.1
-    # zeroFtSensor only if the tool is untouched: |F| (N) and |v| (m/s) below these, else connect fails.
+    # zeroFtSensor only if the tool is untouched: |F| (N) and |v| (m/s) below these, else connect fails (and a
+    # re-zeroing between episodes is refused).
     zero_ft_max_force_n: float = 5.0
     zero_ft_max_speed_m_s: float = 0.005
     # Payload set on connect (kg, m in the flange frame). The follower robot refuses None (a wrong payload drifts in

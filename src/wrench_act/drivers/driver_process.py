@@ -48,6 +48,7 @@ CALLS = frozenset(
         "command_wrench",
         "command_pose",
         "clear_target",
+        "rezero_force_sensor",
         "servo_to_pose",
         "identify_handle",
         "start_mirroring",
@@ -266,6 +267,9 @@ class FollowerDriverProcess(DriverProcess):
 
     def clear_target(self) -> None:
         self._call("clear_target")
+
+    def rezero_force_sensor(self) -> None:
+        self._call("rezero_force_sensor", timeout_s=self.motion_timeout_s)
 
 
 class LeaderDriverProcess(DriverProcess):

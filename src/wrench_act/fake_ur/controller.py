@@ -116,6 +116,7 @@ class FakeURController:
         self.timestamp_s = 0.0
         self.cycles = 0
         self.overrun_cycles = 0
+        self.ft_zeroings = 0  # zero_ftsensor() calls from a client
         self.motion = ArmMotion(self.twin, self.settings.motion, self._log_event)
         self._force_watch, self._speed_watch, self._joint_speed_watch = _LimitWatch(), _LimitWatch(), _LimitWatch()
         lo_rad, hi_rad = self.twin.joint_range_rad()
@@ -390,7 +391,9 @@ class FakeURController:
         return self.motion.done
 
     def zero_ft_sensor(self) -> None:
+        """zero_ftsensor() from the client's script (the program start's own zeroing is not counted)."""
         self.twin.zero_ft_sensor()
+        self.ft_zeroings += 1
 
     def set_payload(self, mass_kg: float, cog_m: np.ndarray) -> None:
         """setPayload takes effect as on the robot: the F/T compensation (and force mode, closed on it) uses it."""

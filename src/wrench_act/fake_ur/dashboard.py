@@ -155,6 +155,6 @@ class DashboardServer(TcpService):
         if words == ["status"]:
             return (
                 f"fake: cycles {c.cycles} overrun_cycles {c.overrun_cycles} runtime_state {c.runtime_state} "
-                f"safety_mode {c.safety_mode} motion {c.motion_mode} events {len(c.events)}"
+                f"safety_mode {c.safety_mode} motion {c.motion_mode} events {len(c.events)} ft_zeroings {c.ft_zeroings}"
             )
         return f"could not understand: 'fake {' '.join(words)}'"

@@ -82,7 +82,7 @@ class FakeUR:
         if config.role == "follower":
             self.cameras = FakeCameraServer(self.controller, config.host, CAMERA_PORT)
             servers.append(self.cameras)
-            self.dashboard.fake_commands["lean"] = self._lean
+            self.dashboard.fake_commands.update(lean=self._lean, ft_drift=self._ft_drift)
         else:
             # The leader moves in free space above the follower's scene: its own copy of the scene never collides.
             self.controller.twin.disable_contacts()
@@ -177,6 +177,16 @@ class FakeUR:
         with self.controller.lock:
             self.controller.twin.lean_on_tool(force)
         return f"fake: leaning {force.tolist()} N on the tool"
+
+    def _ft_drift(self, args: list[str]) -> str:
+        """`fake ft_drift fx fy fz`: the follower's F/T sensor drifts by this force (N, sensor frame), as with
+        temperature; a zero_ftsensor() absorbs it. `fake ft_drift 0 0 0` removes it."""
+        if len(args) != 3:
+            return "could not understand: 'fake ft_drift' needs fx fy fz"
+        force = np.array([float(v) for v in args])
+        with self.controller.lock:
+            self.controller.twin.drift_ft_sensor(force)
+        return f"fake: the F/T sensor drifts {force.tolist()} N"
 
     def _enable(self, args: list[str]) -> str:
         """`fake enable 1|0`: the enabling device (dead-man) held or released."""

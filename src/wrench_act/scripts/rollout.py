@@ -32,6 +32,7 @@ from lerobot.configs.dataset import DatasetRecordConfig
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.robots import RobotConfig
 
+from wrench_act.errors import ZeroingRefusedError
 from wrench_act.interrupt import DeferredInterrupt
 from wrench_act.policies.wrench_act.inference_engine import InferenceEngine
 from wrench_act.rollout.schedule import InferenceSchedule
@@ -63,6 +64,9 @@ class RolloutConfig:
     # Infer in a process of its own (no GIL shared with the 50 Hz loop); false: in this process (a debugger).
     policy_process: bool = True
     play_sounds: bool = False
+    # On a real arm, re-zero the F/T sensor at the end of each reset phase, at rest and unloaded (it drifts with
+    # temperature); a tool still touched then keeps the old zero, with a warning.
+    rezero_force_sensor: bool = True
     # Per-episode loop timing (deadline misses, stale steps, action age, re-inference rate) as JSON; None: logged only.
     timing_log_path: str | None = None
 
@@ -202,7 +206,8 @@ def _reset_phase(
     robot, cfg: RolloutConfig, episode: int, events: dict[str, bool], interrupt: DeferredInterrupt
 ) -> None:
     """Between episodes: the twin makes a fresh scene at once; on a real arm, the arm rests at zero wrench plus
-    damping for `reset_time_s` while a person resets the scene (right arrow ends the wait)."""
+    damping for `reset_time_s` while a person resets the scene (right arrow ends the wait), then its F/T sensor
+    is re-zeroed at rest."""
     if robot.reset_scene(cfg.robot.seed + episode):
         return
     end_s = time.monotonic() + cfg.dataset.reset_time_s
@@ -210,6 +215,11 @@ def _reset_phase(
         interrupt.raise_if_requested()
         time.sleep(0.05)
     events["exit_early"] = False
+    if cfg.rezero_force_sensor and not events["stop_recording"]:
+        try:
+            robot.rezero_force_sensor()
+        except ZeroingRefusedError as exc:
+            logger.warning("%s", exc)
 
 
 def main() -> None:

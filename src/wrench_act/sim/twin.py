@@ -113,6 +113,7 @@ class Ur5eTwin:
         # zero_ftsensor's offset (N, Nm), held in the sensor frame about its origin as the real sensor's is, so that
         # an error it absorbed (a wrong payload) turns with the tool. The twin's own sensor needs none.
         self._ft_bias_sensor = np.zeros(6)
+        self._ft_drift_sensor = np.zeros(3)  # the sensor's own offset (N, sensor frame): temperature drift
         # Entering force mode at rest: let the servos, the weld and the F/T reading settle before time zero.
         zero = np.zeros(6)
         for _ in range(round(self.config.physics.settle_time_s / self.model.opt.timestep)):
@@ -141,6 +142,11 @@ class Ur5eTwin:
         """A constant external force (3,) (N, base frame) on the gripper from now on (a hand leaning on it, a
         caught part); zeros removes it. The F/T sensor measures it like any load."""
         self.data.xfrc_applied[self._gripper_body_id, :3] = np.asarray(force_base_n, dtype=float)
+
+    def drift_ft_sensor(self, force_sensor_n: np.ndarray) -> None:
+        """The F/T sensor's reading drifts by this force (3,) (N, sensor frame) from now on, as the e-Series
+        sensor does with temperature; zero_ft_sensor() absorbs it. Zeros removes it."""
+        self._ft_drift_sensor = np.asarray(force_sensor_n, dtype=float).copy()
 
     def set_payload(self, mass_kg: float, cog_in_sensor_m: np.ndarray | None) -> None:
         """The payload the controller was told (a pendant entry, setPayload): what `tcp_wrench` compensates. The
@@ -202,7 +208,7 @@ class Ur5eTwin:
         d = self.data
         r_site = d.site_xmat[self._ft_site_id].reshape(3, 3)
         p_site = d.site_xpos[self._ft_site_id]
-        force = r_site @ d.sensordata[self._ft_force_adr : self._ft_force_adr + 3]
+        force = r_site @ (d.sensordata[self._ft_force_adr : self._ft_force_adr + 3] + self._ft_drift_sensor)
         torque = r_site @ d.sensordata[self._ft_torque_adr : self._ft_torque_adr + 3]
         weight = self.payload_mass_kg * GRAVITY_M_S2
         force = force + weight

@@ -20,3 +20,6 @@ SERVO_GAIN_RANGE = (100.0, 2000.0)
 # The stream counts as silent once no new controller timestamp has arrived for this many driver periods: nothing is
 # written then (a write on a dead link makes ur_rtde reconnect inside the call).
 SILENT_CYCLES_BEFORE_HOLD = 1.5
+
+# The script manual's pause after zero_ftsensor before the reading is used (s).
+ZERO_FT_SETTLE_S = 0.02

@@ -38,6 +38,7 @@ from wrench_act.drivers.ur.constants import (
     ROBOT_MODE_RUNNING,
     SAFETY_MODE_NORMAL,
     SILENT_CYCLES_BEFORE_HOLD,
+    ZERO_FT_SETTLE_S,
 )
 from wrench_act.drivers.ur.faults import ControllerFault, Fault, controller_fault, diagnose
 from wrench_act.drivers.ur.interfaces import (
@@ -54,6 +55,7 @@ from wrench_act.errors import (
     InvalidWrenchError,
     SafetyFaultError,
     WrenchActError,
+    ZeroingRefusedError,
 )
 from wrench_act.safety import ContactForceLimitError, check_wrench
 from wrench_act.spatial import rotvec_to_matrix, transport_wrench, unwrap_rotvec
@@ -64,6 +66,8 @@ logger = logging.getLogger(__name__)
 FAULT_DIAGNOSIS_MIN_S = 0.1
 # What becomes of force mode after a fault: the driver's own stop sequence, or (a lost link) the controller's watchdog.
 DRIVER_ENDS, CONTROLLER_ENDS = "force mode stopped", "its watchdog ends force mode"
+# Bound on a re-zeroing of the F/T sensor: forceModeStop and zeroFtSensor are blocking script commands (s).
+REZERO_TIMEOUT_S = 2.0
 
 
 def tcp_wrench_from_actual_tcp_force(
@@ -79,6 +83,18 @@ def tcp_wrench_from_actual_tcp_force(
     p_tcp = np.asarray(tcp_pose[:3], dtype=float)
     p_flange = p_tcp - r_base_flange @ offset[:3]
     return -transport_wrench(np.asarray(actual_tcp_force, dtype=float), p_flange, p_tcp)
+
+
+class _Rezero:
+    """A re-zeroing the driver thread completes between two cycles: `error` is why it was refused (None: done)."""
+
+    def __init__(self) -> None:
+        self.done = threading.Event()
+        self.error: WrenchActError | None = None
+
+    def finish(self, error: WrenchActError | None) -> None:
+        self.error = error
+        self.done.set()
 
 
 class UrRtdeFollowerArm:
@@ -118,6 +134,7 @@ class UrRtdeFollowerArm:
         self._rotvec_ref: np.ndarray | None = None
         self._tcp_offset = np.zeros(6)  # the controller's TCP in the flange frame (m, rad), read on connect
         self._gripper_command = 0.0
+        self._rezero: _Rezero | None = None  # a pending `rezero_force_sensor`
         self._stream: LeaderStreamReceiver | None = None
         # Monotonic time the last streamed wrench arrived, or the stream opened (s): silence counts from there.
         self._stream_received_s = 0.0
@@ -223,7 +240,7 @@ class UrRtdeFollowerArm:
             )
         if not c.zeroFtSensor():
             raise SafetyFaultError(f"UR5e {self.robot_ip}: zeroFtSensor was refused")
-        time.sleep(0.02)  # the script manual's pause after zero_ftsensor
+        time.sleep(ZERO_FT_SETTLE_S)
 
     def _check_tcp_offset(self) -> None:
         """Make the controller's TCP the configured one: the pose and F/T the robot reports are at the TCP, so a
@@ -267,6 +284,8 @@ class UrRtdeFollowerArm:
             t_period = c.initPeriod()
             start_s = time.monotonic()
             fault = self._cycle(start_s, period_s)
+            if fault is None and self._rezero is not None:
+                fault = self._zero_sensor_between_cycles(self._rezero)
             if fault is not None:
                 link_gone = fault.fault.link_lost and not self._reconnected
                 self._fail(fault.error(f"UR5e {self.robot_ip}", CONTROLLER_ENDS if link_gone else DRIVER_ENDS))
@@ -346,6 +365,32 @@ class UrRtdeFollowerArm:
             return diagnose(refused, self._receive, self._diagnosis_wait_s)
         return None
 
+    def _zero_sensor_between_cycles(self, request: _Rezero) -> ControllerFault | None:
+        """The pending re-zeroing (driver thread): refused at once while the tool moves or reads a load; otherwise
+        forceModeStop, zeroFtSensor (both blocking script commands, never sent mid-cycle) and the settling pause,
+        with force mode re-entered on zero wrench by the next cycle. A refused command is a fault."""
+        s, c, state = self.settings, self._control, self._state
+        force_n = float(np.linalg.norm(state.tcp_wrench[:3]))
+        speed_m_s = float(np.linalg.norm(state.tcp_twist[:3]))
+        if force_n > s.zero_ft_max_force_n or speed_m_s > s.zero_ft_max_speed_m_s:
+            self._rezero = None
+            request.finish(
+                ZeroingRefusedError(
+                    f"UR5e {self.robot_ip}: will not re-zero the F/T sensor under load or in motion (|F| = "
+                    f"{force_n:.1f} N, limit {s.zero_ft_max_force_n} N; |v| = {speed_m_s:.3f} m/s, limit "
+                    f"{s.zero_ft_max_speed_m_s} m/s); the old zero is kept, force mode holds zero wrench"
+                )
+            )
+            return None
+        if not (c.forceModeStop() and c.zeroFtSensor()):
+            return ControllerFault(Fault.COMMAND_REFUSED, "the controller refused forceModeStop or zeroFtSensor")
+        time.sleep(ZERO_FT_SETTLE_S)
+        self._last_start_s = time.monotonic()  # the pause was asked for, not an overrun
+        self._rezero = None
+        request.finish(None)
+        logger.info("UR5e %s: F/T sensor re-zeroed at rest (it read %.2f N)", self.robot_ip, force_n)
+        return None
+
     @property
     def _diagnosis_wait_s(self) -> float:
         """How long a fault waits for the safety bits that may explain it: 5 stream periods, and at least
@@ -358,6 +403,9 @@ class UrRtdeFollowerArm:
         with self._lock:
             self._fault = error
             self.loop.clear()
+            request, self._rezero = self._rezero, None
+        if request is not None:
+            request.finish(error)
         self._running.clear()
         if isinstance(error, ArmConnectionLostError) and not self._reconnected:
             # Nothing more is sent on a lost link: ur_rtde 1.6.5 reconnects inside a failing call and its control
@@ -402,6 +450,23 @@ class UrRtdeFollowerArm:
             state = self._state
         assert state is not None
         return state
+
+    def rezero_force_sensor(self) -> None:
+        """Zero the controller's F/T sensor, which drifts with temperature, with the tool at rest and unloaded
+        (between episodes): the target is dropped, the driver thread leaves force mode, zeroes and re-enters force
+        mode on zero wrench. Refused (`ZeroingRefusedError`, the old zero kept, force mode on) while the tool moves
+        or reads a load."""
+        self._require()
+        request = _Rezero()
+        with self._lock:
+            self.loop.clear()
+            self._rezero = request
+        if not request.done.wait(REZERO_TIMEOUT_S):
+            raise SafetyFaultError(
+                f"UR5e {self.robot_ip}: the driver loop did not re-zero the F/T sensor within {REZERO_TIMEOUT_S} s"
+            )
+        if request.error is not None:
+            raise request.error
 
     def command_wrench(self, wrench: np.ndarray, gripper_pos: float) -> np.ndarray:
         return self._command("wrench", wrench, gripper_pos)

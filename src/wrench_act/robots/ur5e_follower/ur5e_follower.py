@@ -8,7 +8,7 @@ import numpy as np
 from lerobot.robots.robot import Robot
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
-from wrench_act.arm.interface import FollowerArm, ResettableScene
+from wrench_act.arm.interface import FollowerArm, ResettableScene, RezeroableForceSensor
 from wrench_act.backends import make_follower_backend
 from wrench_act.errors import InvalidWrenchError
 from wrench_act.features import GRIPPER_NAME, action_features, action_names, camera_features, state_features
@@ -112,6 +112,15 @@ class UR5eFollower(Robot):
         if not isinstance(arm, ResettableScene):
             return False
         arm.reset_scene(seed)
+        return True
+
+    def rezero_force_sensor(self) -> bool:
+        """Re-zero the F/T sensor at rest between episodes where it drifts (a real arm: it must be at rest and
+        unloaded, else `ZeroingRefusedError` and the old zero is kept); False where it does not (the twin)."""
+        arm = self._require()
+        if not isinstance(arm, RezeroableForceSensor):
+            return False
+        arm.rezero_force_sensor()
         return True
 
     def _parse_action(self, action: dict[str, Any]) -> tuple[np.ndarray, float]:
