@@ -8,7 +8,8 @@ it, and `lateral_error_mm` from the hole's axis):
   below it), and the lateral error then;
 - the smallest lateral error after touching and the final one: landing far off, or landing close and sliding away;
 - how many steps were spent on the surface, and whether the tip was lifted off it again (a re-approach);
-- the median contact force on the surface (N).
+- the median contact force on the surface (N);
+- where the tip started from the hole (x, y, mm, base frame): whether the failures share a direction of approach.
 Writes `<out>.json` with every episode's row and the medians over successes and failures.
 
 Run:
@@ -37,7 +38,10 @@ def episode_row(steps: list[dict], surface_band_mm: float, lift_mm: float) -> di
     force = np.array([float(np.linalg.norm(s["tcp_wrench"][:3])) for s in steps])
     on_surface = np.abs(depth) <= surface_band_mm
     touched = np.flatnonzero(depth >= -surface_band_mm)
+    goal = steps[0]["goal"]
+    start_offset_mm = 1e3 * (np.asarray(goal["peg_tip"][:2]) - np.asarray(goal["hole_top"][:2]))
     row: dict = {"seed": steps[0]["seed"], "steps": len(steps), "final_depth_mm": float(depth[-1])}
+    row["start_offset_xy_mm"] = np.round(start_offset_mm, 1).tolist()
     row["final_lateral_mm"] = float(lateral[-1])
     if touched.size == 0:
         return row | {"touch_step": None}
@@ -60,6 +64,17 @@ def medians(rows: list[dict]) -> dict:
         values = [r[key] for r in rows if r.get(key) is not None]
         out[f"median_{key}"] = round(float(np.median(values)), 2) if values else None
     return out
+
+
+def by_start_direction(rows: list[dict]) -> dict[str, dict]:
+    """Successes per direction the tip started in from the hole: four 90 deg sectors about +x, +y, -x, -y."""
+    sectors: dict[str, dict] = {name: {"successes": 0, "episodes": 0} for name in ("+x", "+y", "-x", "-y")}
+    for row in rows:
+        dx, dy = row["start_offset_xy_mm"]
+        name = ("+x", "+y", "-x", "-y")[int(((np.degrees(np.arctan2(dy, dx)) + 45.0) % 360.0) // 90.0)]
+        sectors[name]["episodes"] += 1
+        sectors[name]["successes"] += int(row["success"])
+    return sectors
 
 
 def main() -> None:
@@ -96,10 +111,11 @@ def main() -> None:
         "eval_wall_s": round(wall_s, 1),
         "successes": medians([r for r in rows if r["success"]]),
         "failures": medians([r for r in rows if not r["success"]]),
+        "by_start_direction": by_start_direction(rows),
         "episodes": rows,
     }
     write_result(args.out.with_suffix(".json"), report)
-    print(json.dumps({k: report[k] for k in ("successes", "failures")}, indent=1))
+    print(json.dumps({k: report[k] for k in ("successes", "failures", "by_start_direction")}, indent=1))
 
 
 if __name__ == "__main__":
