@@ -12,7 +12,7 @@ it, and `lateral_error_mm` from the hole's axis):
 - where the tip started from the hole (x, y, mm, base frame): whether the failures share a direction of approach.
 Writes `<out>.json` with every episode's row and the medians over successes and failures.
 
-Run:
+Run (or `--eval_dir <demo output>/eval` to read a `wrench-act-demo --step_log` evaluation):
     .venv/bin/python benchmarks/failure_trace.py --model outputs/demo/peg_insertion_BW/train/checkpoints/last/\\
 pretrained_model --task peg_insertion --out results/failure_trace/peg_insertion
 """
@@ -79,7 +79,10 @@ def by_start_direction(rows: list[dict]) -> dict[str, dict]:
 
 def main() -> None:
     p = argparse.ArgumentParser()
-    p.add_argument("--model", type=Path, required=True, help="a lerobot-train pretrained_model folder")
+    p.add_argument("--model", type=Path, help="a lerobot-train pretrained_model folder to evaluate")
+    p.add_argument(
+        "--eval_dir", type=Path, help="or read a finished evaluation: `wrench-act-demo --step_log`'s <output_dir>/eval"
+    )
     p.add_argument("--out", type=Path, required=True, help="writes <out>.json")
     p.add_argument("--task", default="peg_insertion", choices=["peg_insertion", "connector_insertion"])
     p.add_argument("--episodes", type=int, default=50)
@@ -89,11 +92,17 @@ def main() -> None:
     p.add_argument("--surface_band_mm", type=float, default=2.0, help="tip this near the entrance: on the surface")
     p.add_argument("--lift_mm", type=float, default=5.0, help="tip this far above the entrance after touching: lifted")
     args = p.parse_args()
-    work = args.out.parent / f".{args.out.name}"
-    work.mkdir(parents=True, exist_ok=True)
-    step_log = work / "steps.jsonl"
-    step_log.unlink(missing_ok=True)
-    episodes, wall_s = run_eval(args.model, args, work, [f"--env.step_log={step_log}"])
+    if (args.model is None) == (args.eval_dir is None):
+        p.error("give one of --model (evaluate it now) and --eval_dir (read a finished evaluation)")
+    if args.eval_dir is not None:
+        step_log, wall_s = args.eval_dir / "steps.jsonl", None
+        episodes = [json.loads(line) for line in (args.eval_dir / "episodes.jsonl").read_text().splitlines()]
+    else:
+        work = args.out.parent / f".{args.out.name}"
+        work.mkdir(parents=True, exist_ok=True)
+        step_log = work / "steps.jsonl"
+        step_log.unlink(missing_ok=True)
+        episodes, wall_s = run_eval(args.model, args, work, [f"--env.step_log={step_log}"])
     by_seed: dict[int, list[dict]] = {}
     for line in step_log.read_text().splitlines():
         record = json.loads(line)
@@ -103,12 +112,12 @@ def main() -> None:
         row = episode_row(by_seed[episode["seed"]], args.surface_band_mm, args.lift_mm)
         rows.append({"success": bool(episode["success"]), "p99_force_n": episode["p99_force_n"], **row})
     report = {
-        "model": str(args.model),
+        "model": str(args.model or args.eval_dir),
         "task": args.task,
-        "eval_seeds": [args.eval_seed, args.eval_seed + args.episodes - 1],
+        "eval_seeds": [min(e["seed"] for e in episodes), max(e["seed"] for e in episodes)],
         "surface_band_mm": args.surface_band_mm,
         "lift_mm": args.lift_mm,
-        "eval_wall_s": round(wall_s, 1),
+        "eval_wall_s": round(wall_s, 1) if wall_s is not None else None,
         "successes": medians([r for r in rows if r["success"]]),
         "failures": medians([r for r in rows if not r["success"]]),
         "by_start_direction": by_start_direction(rows),

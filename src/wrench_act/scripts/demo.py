@@ -169,6 +169,9 @@ class DemoConfig:
     eval_seed: int = flag(100_000, check=non_negative)
     # Actions executed per inference at evaluation; 1 re-infers every 20 ms step, as in the paper.
     n_action_steps: int | None = flag(None, check=unless_none(positive))
+    # Also log every evaluation step (`<output_dir>/eval/steps.jsonl`, the env's `step_log`), for
+    # `benchmarks/failure_trace.py`.
+    step_log: bool = False
 
     def check(self) -> None:
         """Resolve the recipe (every unset stage setting takes its value) and check the settings together."""
@@ -334,6 +337,7 @@ def demo(args: DemoConfig) -> None:
         log_path=out / "eval.log",
         policy_arguments=[f"--policy.n_action_steps={args.n_action_steps}"],
         batch_size=args.eval_batch_size,
+        step_log=args.step_log,
     )
     timings["eval_s"] = time.perf_counter() - t
     result = measured_result(out, episodes, timings, args)
@@ -357,13 +361,15 @@ def evaluate_policy(
     log_path: Path,
     policy_arguments: tuple[str, ...] | list[str] = (),
     batch_size: int = 1,
+    step_log: bool = False,
 ) -> list[dict]:
     """Stock `lerobot-eval` of `checkpoint` on `wrench_act_sim` at 50 Hz on the scenes `seed` .. `seed + episodes
     - 1`, `batch_size` at a time (LeRobot's async vector env, one process each); returns the env's episode log
-    (`<eval_dir>/episodes.jsonl`: seed, success, p99 contact force per episode), one record per scene."""
-    episode_log = eval_dir / "episodes.jsonl"
-    if episode_log.exists():
-        episode_log.unlink()
+    (`<eval_dir>/episodes.jsonl`: seed, success, p99 contact force per episode), one record per scene. With
+    `step_log`, every step goes to `<eval_dir>/steps.jsonl` too."""
+    episode_log, steps = eval_dir / "episodes.jsonl", eval_dir / "steps.jsonl"
+    episode_log.unlink(missing_ok=True)
+    steps.unlink(missing_ok=True)
     _run(
         [
             str(BIN / "lerobot-eval"),
@@ -376,6 +382,7 @@ def evaluate_policy(
             f"--env.camera_height={camera_size[0]}",
             f"--env.camera_width={camera_size[1]}",
             f"--env.episode_log={episode_log}",
+            *([f"--env.step_log={steps}"] if step_log else []),
             f"--eval.n_episodes={episodes}",
             f"--eval.batch_size={batch_size}",
             f"--eval.use_async_envs={str(batch_size > 1).lower()}",
