@@ -462,6 +462,9 @@ class UrRtdeFollowerArm:
             self.loop.clear()
             self._rezero = request
         if not request.done.wait(REZERO_TIMEOUT_S):
+            with self._lock:
+                if self._rezero is request:
+                    self._rezero = None  # withdrawn: it must not run later, unasked
             raise SafetyFaultError(
                 f"UR5e {self.robot_ip}: the driver loop did not re-zero the F/T sensor within {REZERO_TIMEOUT_S} s"
             )
