@@ -53,6 +53,18 @@ def fake_ur(host: str, log_path: Path, *args: str) -> Iterator[subprocess.Popen]
         yield proc
 
 
+def follower_on_a_fresh_scene(make_follower, host: str, driver, **fields):
+    """A `UR5eFollower` on the real-arm path (`driver`: its `UrRtdeSettings`), connected to the fake at `host` with
+    its stops cleared and scene 0 set up, the fake's cameras at 32 x 32; `fields` go to the robot's config."""
+    from wrench_act.cameras import fake_ur_cameras
+
+    assert dashboard(host, "fake clear_stops").startswith("fake:")
+    assert dashboard(host, "fake reset 0").startswith("fake: scene reset")
+    return make_follower(
+        backend="ur_rtde", robot_ip=host, ur_rtde=driver, camera_configs=fake_ur_cameras(host, 32, 32), **fields
+    )
+
+
 def dashboard(host: str, command: str, timeout_s: float = 2.5) -> str:
     """Send one dashboard command to the controller on `host`; its one-line reply."""
     with socket.create_connection((host, DASHBOARD_PORT), timeout=timeout_s) as sock:

@@ -15,8 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.fake_ur import TEST_DRIVER, dashboard, fake_ur
-from wrench_act.cameras import fake_ur_cameras
+from tests.fake_ur import TEST_DRIVER, dashboard, fake_ur, follower_on_a_fresh_scene
 from wrench_act.drivers.config_ur_rtde import DriverProcessSettings, UrRtdeSettings
 from wrench_act.drivers.driver_process import FollowerDriverProcess
 from wrench_act.errors import ArmConnectionLostError
@@ -74,7 +73,10 @@ def test_host_killed_in_force_mode_makes_the_driver_process_stop_the_arm(fake) -
     assert dashboard(HOST, "fake clear_stops").startswith("fake:")
     assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
     host = subprocess.Popen(
-        [sys.executable, "-c", HOST_SCRIPT, HOST], stdout=subprocess.PIPE, text=True, cwd=ROOT,
+        [sys.executable, "-c", HOST_SCRIPT, HOST],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
     )
     try:
@@ -100,11 +102,7 @@ def test_host_killed_in_force_mode_makes_the_driver_process_stop_the_arm(fake) -
 def test_ctrl_c_is_the_host_s_to_handle_the_driver_process_keeps_force_mode(fake, make_follower) -> None:
     """Ctrl-C signals the whole foreground process group. The driver process ignores SIGINT, so that the host's
     own handling (LeRobot saves the episode, then disconnects the robot) decides how force mode ends."""
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    robot = make_follower(
-        backend="ur_rtde", robot_ip=HOST, ur_rtde=DRIVER, camera_configs=fake_ur_cameras(HOST, 32, 32)
-    )
+    robot = follower_on_a_fresh_scene(make_follower, HOST, DRIVER)
     os.kill(robot.arm.pid, signal.SIGINT)
     time.sleep(0.1)
 

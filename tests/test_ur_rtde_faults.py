@@ -19,7 +19,15 @@ import numpy as np
 import pytest
 
 from tests.cli import wait_until
-from tests.fake_ur import PEG_PAYLOAD, REAL_TIME_ON_SHARED_CORES, TEST_DRIVER, dashboard, fake_ur, rtde_session
+from tests.fake_ur import (
+    PEG_PAYLOAD,
+    REAL_TIME_ON_SHARED_CORES,
+    TEST_DRIVER,
+    dashboard,
+    fake_ur,
+    follower_on_a_fresh_scene,
+    rtde_session,
+)
 from wrench_act.cameras import fake_ur_cameras
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.errors import ArmConnectionLostError, InvalidWrenchError, SafetyFaultError
@@ -53,11 +61,7 @@ def fake(tmp_path_factory: pytest.TempPathFactory):
 @pytest.fixture
 def follower(fake, make_follower):
     """A follower in force mode on a fresh scene, with the driver's default safety settings, moving at 2 cm/s."""
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    robot = make_follower(
-        backend="ur_rtde", robot_ip=HOST, ur_rtde=DRIVER, camera_configs=fake_ur_cameras(HOST, 32, 32)
-    )
+    robot = follower_on_a_fresh_scene(make_follower, HOST, DRIVER)
     for _ in range(10):
         robot.send_action(action((3.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
         time.sleep(PERIOD_S)
@@ -325,15 +329,7 @@ def test_a_collision_above_the_controller_s_force_limit_is_its_protective_stop(f
     """Something hits the tool with 200 N (`fake lean`) while force mode holds zero wrench: the controller's own
     safety system protective-stops at its 150 N tool force limit, whatever the client commanded, and the driver
     names the protective stop. The driver's own contact-force stop is set out of the way (1 kN)."""
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    robot = make_follower(
-        backend="ur_rtde",
-        robot_ip=HOST,
-        ur_rtde=DRIVER,
-        camera_configs=fake_ur_cameras(HOST, 32, 32),
-        safety=SafetyLimits(max_contact_force_n=1000.0),
-    )
+    robot = follower_on_a_fresh_scene(make_follower, HOST, DRIVER, safety=SafetyLimits(max_contact_force_n=1000.0))
     for _ in range(5):
         robot.send_action(action())
         time.sleep(PERIOD_S)
@@ -352,15 +348,8 @@ def test_a_collision_above_the_controller_s_force_limit_is_its_protective_stop(f
 def contact_limited_follower(make_follower, hold_s: float, driver: UrRtdeSettings = DRIVER):
     """A follower in force mode on a fresh scene whose driver stops force mode once the measured contact force
     stays above 20 N for `hold_s` (s)."""
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    robot = make_follower(
-        backend="ur_rtde",
-        robot_ip=HOST,
-        ur_rtde=driver,
-        camera_configs=fake_ur_cameras(HOST, 32, 32),
-        safety=SafetyLimits(max_contact_force_n=20.0, contact_force_hold_s=hold_s),
-    )
+    safety = SafetyLimits(max_contact_force_n=20.0, contact_force_hold_s=hold_s)
+    robot = follower_on_a_fresh_scene(make_follower, HOST, driver, safety=safety)
     for _ in range(5):
         robot.send_action(action())
         time.sleep(PERIOD_S)

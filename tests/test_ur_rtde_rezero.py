@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from tests.cli import wait_until
-from tests.fake_ur import TEST_DRIVER, dashboard, fake_ur
-from wrench_act.cameras import fake_ur_cameras
+from tests.fake_ur import TEST_DRIVER, dashboard, fake_ur, follower_on_a_fresh_scene
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.errors import ZeroingRefusedError
 
@@ -32,11 +31,7 @@ def fake(tmp_path_factory: pytest.TempPathFactory):
 @pytest.fixture
 def follower(fake, make_follower):
     """A follower in force mode, at rest on a fresh scene, holding zero wrench."""
-    assert dashboard(HOST, "fake clear_stops").startswith("fake:")
-    assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
-    robot = make_follower(
-        backend="ur_rtde", robot_ip=HOST, ur_rtde=DRIVER, camera_configs=fake_ur_cameras(HOST, 32, 32)
-    )
+    robot = follower_on_a_fresh_scene(make_follower, HOST, DRIVER)
     for _ in range(10):
         robot.send_action(ZERO_ACTION)
         time.sleep(PERIOD_S)
