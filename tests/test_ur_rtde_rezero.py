@@ -60,8 +60,12 @@ def test_a_drifted_sensor_makes_force_mode_creep_until_it_is_re_zeroed_at_rest(f
     assert drifting > 0.001, f"a 0.08 N drift should make force mode creep; it moved {drifting * 1e3:.2f} mm in 1 s"
 
     assert follower.rezero_force_sensor() is True
-    assert abs(follower.get_observation()["ft.fz"]) < 0.05
-    time.sleep(0.3)  # the damping brings the creep to rest
+    readings = []
+    for _ in range(25):  # the sensor's noise is about the drift's size in one sample: average over 0.5 s
+        readings.append(follower.get_observation()["ft.fz"])
+        follower.send_action(ZERO_ACTION)
+        time.sleep(PERIOD_S)
+    assert abs(float(np.mean(readings))) < 0.03, f"the drift is still read after re-zeroing: {np.mean(readings):.3f} N"
     rezeroed = creep_m(follower, 1.0)
     print(f"creep in 1 s: {drifting * 1e3:.2f} mm drifting, {rezeroed * 1e3:.2f} mm after re-zeroing")
     assert rezeroed < 0.2 * drifting

@@ -382,8 +382,11 @@ class UrRtdeFollowerArm:
                 )
             )
             return None
-        if not (c.forceModeStop() and c.zeroFtSensor()):
-            return ControllerFault(Fault.COMMAND_REFUSED, "the controller refused forceModeStop or zeroFtSensor")
+        if not c.forceModeStop():
+            return ControllerFault(Fault.COMMAND_REFUSED, "the controller refused forceModeStop")
+        time.sleep(ZERO_FT_SETTLE_S)  # the stop's deceleration reads on the sensor: zero only after it
+        if not c.zeroFtSensor():
+            return ControllerFault(Fault.COMMAND_REFUSED, "the controller refused zeroFtSensor")
         time.sleep(ZERO_FT_SETTLE_S)
         self._last_start_s = time.monotonic()  # the pause was asked for, not an overrun
         self._rezero = None
