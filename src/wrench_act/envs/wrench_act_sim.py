@@ -55,6 +55,7 @@ class WrenchActSimEnv(gym.Env):
 
     def _observation(self) -> dict:
         state = self._arm.read_state()
+        self._last_state = state
         self._force_norms.append(float(np.linalg.norm(state.tcp_wrench[:3])))
         pixels = {name: camera.read() for name, camera in self._cameras.items()}
         obs = {"agent_pos": state_vector(state), "pixels": pixels}
@@ -101,7 +102,7 @@ class WrenchActSimEnv(gym.Env):
         return obs, float(self._success), terminated, truncated, info
 
     def _log_step(self, action: np.ndarray) -> None:
-        twin, state = self._arm.twin, self._arm.read_state()
+        twin, state = self._arm.twin, self._last_state  # the state the step's observation was built from
         record = {
             "seed": self._seed,
             "step": self._steps,
