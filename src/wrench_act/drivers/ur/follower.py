@@ -68,6 +68,8 @@ FAULT_DIAGNOSIS_MIN_S = 0.1
 DRIVER_ENDS, CONTROLLER_ENDS = "force mode stopped", "its watchdog ends force mode"
 # Bound on a re-zeroing of the F/T sensor: forceModeStop and zeroFtSensor are blocking script commands (s).
 REZERO_TIMEOUT_S = 2.0
+# Bound on the host's wait for the driver's stop sequence (forceModeStop, stopScript) before a fault is raised (s).
+STOP_SEQUENCE_TIMEOUT_S = 1.0
 
 
 def tcp_wrench_from_actual_tcp_force(
@@ -129,7 +131,10 @@ class UrRtdeFollowerArm:
         self._lock = threading.Lock()
         self._thread: threading.Thread | None = None
         self._running = threading.Event()
-        self._fault: WrenchActError | None = None
+        self._fault: WrenchActError | None = None  # latched by the driver thread; its stop sequence may still run
+        # Set once the fault's stop sequence is done: the host raises the fault only then, so an error that says
+        # "force mode stopped" is true when it is seen.
+        self._fault_stopped = threading.Event()
         self._state: ArmState | None = None
         self._rotvec_ref: np.ndarray | None = None
         self._tcp_offset = np.zeros(6)  # the controller's TCP in the flange frame (m, rad), read on connect
@@ -182,6 +187,7 @@ class UrRtdeFollowerArm:
             self._close_interfaces()
             raise SafetyFaultError(f"UR5e {self.robot_ip}: {exc}") from exc
         self._fault = None
+        self._fault_stopped.clear()
         self.loop.clear()
         self._state = self._read(time.monotonic())
         self._last_cycle_end_s = time.monotonic()
@@ -401,24 +407,28 @@ class UrRtdeFollowerArm:
         return max(5.0 / self.settings.frequency_hz, FAULT_DIAGNOSIS_MIN_S)
 
     def _fail(self, error: WrenchActError) -> None:
-        """Latch the fault, then the stop sequence (from the driver thread)."""
+        """Latch the fault, then the stop sequence (from the driver thread). The host raises the fault once the
+        sequence is done: by then force mode has ended, or (a lost link) is left to the controller's watchdog."""
         logger.error("%s", error)
         with self._lock:
             self._fault = error
             self.loop.clear()
             request, self._rezero = self._rezero, None
-        if request is not None:
-            request.finish(error)
         self._running.clear()
-        if isinstance(error, ArmConnectionLostError) and not self._reconnected:
-            # Nothing more is sent on a lost link: ur_rtde 1.6.5 reconnects inside a failing call and its control
-            # interface crashed (a race in RTDE::isDataAvailable with its own receive thread) when disconnected or
-            # written to meanwhile. The controller's watchdog ends force mode.
-            self._link_lost = True
-            if self.on_link_lost is not None:
-                self.on_link_lost(error)
-            return
-        self._stop_controller()
+        try:
+            if isinstance(error, ArmConnectionLostError) and not self._reconnected:
+                # Nothing more is sent on a lost link: ur_rtde 1.6.5 reconnects inside a failing call and its
+                # control interface crashed (a race in RTDE::isDataAvailable with its own receive thread) when
+                # disconnected or written to meanwhile. The controller's watchdog ends force mode.
+                self._link_lost = True
+                if self.on_link_lost is not None:
+                    self.on_link_lost(error)
+            else:
+                self._stop_controller()
+        finally:
+            self._fault_stopped.set()
+            if request is not None:
+                request.finish(error)
 
     def _stop_controller(self) -> None:
         """forceModeStop (ends force mode, stopl) and stopScript while the control link is up. ur_rtde reconnects
@@ -433,6 +443,7 @@ class UrRtdeFollowerArm:
         if self._control is None:
             raise ArmNotConnectedError(f"the UR5e at {self.robot_ip} is not connected; call connect() first")
         if self._fault is not None:
+            self._fault_stopped.wait(STOP_SEQUENCE_TIMEOUT_S)
             raise self._fault
         if not self._receive.isConnected():
             raise ArmConnectionLostError(
