@@ -5,8 +5,7 @@ at the scale of one wrist-camera pixel at 96 x 128 (`benchmarks/camera_resolutio
 the arm's pose. Every decision is a rule on those, never on a timer, so that a policy seeing the same can predict
 the next action:
 
-- in free space, away from the aim point: move over it at the height it is at, lower to the hover height only
-  once over it, and settle there;
+- in free space, away from the aim point: move above it and settle;
 - above the aim point: descend, centring on it;
 - on the surface beside the hole (contact felt, peg not in): press lightly and slide along a spiral around the aim
   point (`search.py`) until the peg drops in;
@@ -33,9 +32,6 @@ class PegOperatorParams:
     wrist_damping_nms_rad: float = 0.3
     hover_height_m: float = 0.015  # peg tip above the hole entrance before descending
     hover_band_m: float = 0.003  # tip at most this above the hover height counts as at it
-    # Tip-to-aim distance within which the hand lowers towards the hover height; farther, it keeps its height. About
-    # two wrist-camera pixels from the start pose, so that whether to lower is decided by what the image shows.
-    lower_tolerance_m: float = 0.004
     align_tolerance_m: float = 0.0005  # tip-to-aim distance that counts as above the aim point, to start descending
     descend_tolerance_m: float = 0.001  # tip-to-aim distance within which a descent that has started goes on
     settled_speed_m_s: float = 0.005  # TCP speed below which the hand has come to rest; moving down above it
@@ -112,8 +108,7 @@ class PegInsertionOperator(ScriptedOperator):
                 force[2] = -p.descend_force_n
             else:
                 self.phase = "approach"
-                over_aim = off_aim < p.lower_tolerance_m
-                target = np.array([aim_xy[0], aim_xy[1], hover_z if over_aim else max(tip[2], hover_z)])
+                target = np.array([aim_xy[0], aim_xy[1], hover_z])
                 force = p.hand_stiffness_n_m * (target - tip) - p.hand_damping_ns_m * velocity
         force[:2] = np.clip(force[:2], -p.max_lateral_force_n, p.max_lateral_force_n)
 
