@@ -4,7 +4,7 @@ import subprocess
 from pathlib import Path
 
 import wrench_act
-from wrench_act.provenance import git_commit
+from wrench_act.provenance import git_commit, provenance
 
 PACKAGE = Path(wrench_act.__file__).resolve().parent
 
@@ -42,3 +42,13 @@ def test_a_copy_of_the_package_that_its_checkout_does_not_track_has_an_unknown_c
     _new_repository(repo)
     monkeypatch.setattr(provenance, "PACKAGE_DIR", copy)
     assert provenance.git_commit() == "unknown"
+
+
+def test_a_result_names_the_instruction_set_torch_s_cpu_kernels_ran_on() -> None:
+    """Training on one machine is bit-identical run to run, not across CPUs whose kernels sum in another order:
+    the result says which kernels ran, as torch dispatched them in this process."""
+    import torch
+
+    machine = provenance()["machine"]
+    assert machine["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    assert machine["cpu_model"] and machine["cpu_model"] != "unknown"

@@ -51,6 +51,27 @@ def _version(distribution: str) -> str:
         return "not installed"
 
 
+def _cpu_model() -> str:
+    """The CPU's model name as the kernel reports it (Linux), else what the platform module knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _torch_cpu_capability() -> str:
+    """The vector instruction set torch's CPU kernels dispatch to (AVX2, AVX512, ...): where it differs, the same
+    training sums in another order, so two machines give different weights from the same data and seed."""
+    try:
+        import torch
+    except ImportError:
+        return "torch not installed"
+    return str(torch.backends.cpu.get_cpu_capability())
+
+
 def provenance(directory: Path | None = None) -> dict[str, object]:
     """Commit, versions of wrench_act, LeRobot, torch and MuJoCo, the machine and the command line."""
     return {
@@ -68,6 +89,8 @@ def provenance(directory: Path | None = None) -> dict[str, object]:
         "machine": {
             "platform": platform.platform(),
             "processor": platform.machine(),
+            "cpu_model": _cpu_model(),
+            "torch_cpu_capability": _torch_cpu_capability(),
             "cpu_count": os.cpu_count(),
             "python": platform.python_version(),
         },
