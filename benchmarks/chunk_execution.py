@@ -15,7 +15,7 @@ and the solved seeds.
 
 Run:
     .venv/bin/python benchmarks/chunk_execution.py --model outputs/demo/train/checkpoints/last/pretrained_model \\
-        --episodes 20 --eval-seed 200000 --out results/chunk_execution_peg
+        --episodes 20 --eval-seed 200000 --out results/chunk_execution/peg
 """
 
 import argparse
@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from learning_curve import run_eval, summarize  # noqa: E402
 
-from wrench_act.provenance import write_result  # noqa: E402
+from wrench_act.provenance import provenance, write_result  # noqa: E402
 from wrench_act.stats import mcnemar_exact_test  # noqa: E402
 
 ENSEMBLE_COEFF = 0.01
@@ -61,6 +61,7 @@ def main() -> None:
         model=str(args.model), task=args.task, eval_seeds=[args.eval_seed, args.eval_seed + args.episodes - 1]
     )
     report.setdefault("modes", {})
+    started = provenance()  # the code that runs the modes, not the checkout's state when the last one ends
     for mode in args.modes:
         if mode in report["modes"]:
             continue
@@ -70,13 +71,14 @@ def main() -> None:
         row = summarize(episodes, wall_s)
         row["lerobot_eval_args"] = MODES[mode]
         row["solved_seeds"] = sorted(e["seed"] for e in episodes if e["success"])
+        row["commit"] = started["commit"]
         report["modes"][mode] = row
         print(
             f"{mode}: {row['successes']}/{row['episodes']} ({100 * row['ci_low']:.0f}-{100 * row['ci_high']:.0f} %), "
             f"median p99 {row['median_p99_force_n']} N, {row['eval_wall_s']:.0f} s",
             flush=True,
         )
-        write_result(json_path, report)
+        write_result(json_path, report, started)
     base_name = args.modes[0]
     base = set(report["modes"][base_name]["solved_seeds"])
     for mode, row in report["modes"].items():
@@ -84,7 +86,7 @@ def main() -> None:
             continue
         solved = set(row["solved_seeds"])
         row[f"mcnemar_p_vs_{base_name}"] = round(mcnemar_exact_test(len(solved - base), len(base - solved)), 4)
-    write_result(json_path, report)
+    write_result(json_path, report, started)
     print(json_path)
 
 
