@@ -63,8 +63,8 @@ def _cpu_model() -> str:
 
 
 def _torch_cpu_capability() -> str:
-    """The vector instruction set torch's CPU kernels dispatch to (AVX2, AVX512, ...): where it differs, the same
-    training sums in another order, so two machines give different weights from the same data and seed."""
+    """The vector instruction set torch's CPU kernels dispatch to (AVX2, AVX512, ...): kernels of another set may
+    sum in another order, so that two machines train different weights from the same data and seed."""
     try:
         import torch
     except ImportError:
