@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from learning_curve import run_eval  # noqa: E402
 
-from wrench_act.provenance import write_result  # noqa: E402
+from wrench_act.provenance import provenance, write_result  # noqa: E402
 
 
 def episode_row(steps: list[dict], surface_band_mm: float, lift_mm: float) -> dict:
@@ -94,6 +94,7 @@ def main() -> None:
     args = p.parse_args()
     if (args.model is None) == (args.eval_dir is None):
         p.error("give one of --model (evaluate it now) and --eval_dir (read a finished evaluation)")
+    started = provenance()  # the code that evaluates, not the checkout's state when the report is written
     if args.eval_dir is not None:
         step_log, wall_s = args.eval_dir / "steps.jsonl", None
         episodes = [json.loads(line) for line in (args.eval_dir / "episodes.jsonl").read_text().splitlines()]
@@ -123,7 +124,7 @@ def main() -> None:
         "by_start_direction": by_start_direction(rows),
         "episodes": rows,
     }
-    write_result(args.out.with_suffix(".json"), report)
+    write_result(args.out.with_suffix(".json"), report, started)
     print(json.dumps({k: report[k] for k in ("successes", "failures", "by_start_direction")}, indent=1))
 
 

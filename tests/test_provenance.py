@@ -45,8 +45,8 @@ def test_a_copy_of_the_package_that_its_checkout_does_not_track_has_an_unknown_c
 
 
 def test_a_result_names_the_instruction_set_torch_s_cpu_kernels_ran_on() -> None:
-    """Training on one machine is bit-identical run to run, not across CPUs whose kernels sum in another order:
-    the result says which kernels ran, as torch dispatched them in this process."""
+    """CPU kernels of another instruction set may sum in another order, so training from the same data and seed
+    can differ between machines: the result says which kernels ran, as torch dispatched them in this process."""
     import torch
 
     machine = provenance()["machine"]
