@@ -167,3 +167,15 @@ def test_the_fan_person_slides_across_the_rib_until_the_prongs_drop_and_mounts_i
         assert robot.arm.twin.is_success()
     finally:
         robot.disconnect()
+
+
+def test_a_part_that_drops_into_its_fit_without_touching_the_entry_is_pushed_home(goal) -> None:
+    """A stiff hand aimed well can carry the prongs straight into the slot: no contact is felt, and the part hangs
+    part-way in unless the person then presses it home."""
+    operator = FanInsertionOperator(seed=0)
+    operator.reset()
+    operator.phase = "place"
+    dropped_in = {**goal, "part_bottom": goal["entry"] - np.array([0.0, 0.0, 0.003])}
+    _, gripper = operator.act(_input(dropped_in, gripper_pos=0.67))
+    assert operator.phase == "press"
+    assert gripper == 1.0

@@ -140,8 +140,10 @@ class _PickPlacePhases(abc.ABC):
         if self.phase == "place":
             if bool(g["done"]):  # well aligned, it went home without a push
                 self.phase = "release"
+            elif dropped:  # aligned well enough to drop into the fit without touching its entry: push it home
+                self.phase = "press"
             elif contact and bottom[2] < entry_z + 0.003:
-                self.phase = "search" if p.entry_search is not None and not dropped else "press"
+                self.phase = "search" if p.entry_search is not None else "press"
             off_aim = float(np.linalg.norm(aim - bottom[:2]))
             beyond = max(off_aim - p.funnel_flat_m, 0.0)
             touch = self.touch_depth_m() * max(1.0 - beyond / p.funnel_touch_ramp_m, 0.0)
@@ -256,9 +258,13 @@ class FuseClippingVROperator(_VRPickPlace):
 
 def _fan_params() -> PickPlaceParams:
     # The slot leaves 0.5 mm a side along x, finer than the aim: slide across the rib until the prongs drop, then
-    # push gently (the prongs only have to slide).
+    # push gently (the prongs only have to slide). The hand is as stiff as the peg's.
     return PickPlaceParams(
-        press_force_n=6.0, vr_press_depth_m=0.012, entry_search=RasterSearchParams(speed_m_s=(0.004, 0.0))
+        press_force_n=6.0,
+        vr_press_depth_m=0.012,
+        entry_search=RasterSearchParams(speed_m_s=(0.004, 0.0)),
+        hand_stiffness_n_m=1000.0,
+        hand_damping_ns_m=45.0,
     )
 
 
