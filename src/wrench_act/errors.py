@@ -16,6 +16,11 @@ class SafetyFaultError(WrenchActError, RuntimeError):
     """The safety layer stopped the arm (speed or force far beyond limits, or a dead controller)."""
 
 
+class PayloadMismatchError(SafetyFaultError):
+    """The follower's payload check found the configured payload (mass or centre of gravity) wrong, or could not
+    tell because the tool was touched; force mode was not started."""
+
+
 class ZeroingRefusedError(WrenchActError, RuntimeError):
     """An F/T sensor zeroing was refused because the tool moved or read a load; the old zero is kept and the
     arm runs on, holding zero wrench."""

@@ -76,6 +76,31 @@ class HandleCalibration:
         )
 
 
+@dataclass
+class PayloadCheck:
+    """What the follower's payload setting leaves unmodelled, measured at rest in a few tool orientations
+    (`control/payload_check.py`): the tool's mass minus the configured one, and its first moment about the flange
+    minus the configured one (flange frame), with the fit's residual."""
+
+    configured_mass_kg: float
+    configured_cog_m: tuple[float, float, float]  # flange frame
+    mass_error_kg: float  # measured minus configured
+    first_moment_error_kg_m: tuple[float, float, float]  # measured m c minus configured m c, flange frame
+    residual_force_n: float = 0.0
+    residual_torque_nm: float = 0.0
+    poses: int = 0
+
+    @property
+    def measured_mass_kg(self) -> float:
+        return self.configured_mass_kg + self.mass_error_kg
+
+    @property
+    def measured_cog_m(self) -> tuple[float, float, float]:
+        """The tool's centre of gravity (m, flange frame) that the readings imply."""
+        moment = self.configured_mass_kg * np.asarray(self.configured_cog_m) + np.asarray(self.first_moment_error_kg_m)
+        return tuple(float(v) for v in moment / self.measured_mass_kg)
+
+
 @runtime_checkable
 class FollowerArm(Protocol):
     """A follower UR5e in force mode: it holds a wrench (or, for the pose baseline, a pose) target and runs the
@@ -161,3 +186,14 @@ class RezeroableForceSensor(Protocol):
     def rezero_force_sensor(self) -> None:
         """Zero the F/T sensor with the tool at rest and unloaded, force mode re-entered on zero wrench after it;
         refused (`ZeroingRefusedError`, the old zero kept, force mode on) while the tool moves or reads a load."""
+
+
+@runtime_checkable
+class PayloadCheckable(Protocol):
+    """Optional follower capability: verify the configured payload before force mode starts. A real arm has it (its
+    controller compensates the payload it is told); the twin's compensation is exact."""
+
+    def connect_checking_payload(self) -> PayloadCheck:
+        """`connect()`, but before force mode starts tilt the tool about its TCP through a few orientations at rest,
+        fit what the payload setting leaves unmodelled, and return to the start; refused (`PayloadMismatchError`,
+        disconnected) when the configured payload is off by more than the settings allow."""

@@ -76,6 +76,21 @@ class UrRtdeSettings:
     # Gravity in the follower's base frame (m/s^2): a payload change from the controller's to the configured one
     # reads as the weight of the difference along it until the sensor is zeroed.
     gravity_base_m_s2: tuple[float, float, float] = (0.0, 0.0, -9.80665)
+    # The payload check (`lerobot-calibrate --robot.type=ur5e_follower --robot.backend=ur_rtde`): before force mode
+    # starts, tilt the tool about its TCP by this angle (rad) about the base x and y axes with moveL, settle, average
+    # actual_TCP_force over the sample time (s), fit what the payload leaves unmodelled, and refuse the payload when
+    # its mass (kg) or the torque its centre of gravity leaves unmodelled (Nm) is off by more than the limits, or the
+    # fit's residual (N, Nm) says the tool was touched. The e-Series sensor's accuracy is a few newtons, so the
+    # limits sit above it.
+    payload_check_tilt_rad: float = 0.5
+    payload_check_speed_m_s: float = 0.05
+    payload_check_acceleration_m_s2: float = 0.25
+    payload_check_settle_s: float = 0.5
+    payload_check_sample_s: float = 0.2
+    payload_check_max_mass_error_kg: float = 0.15
+    payload_check_max_moment_error_nm: float = 0.15
+    payload_check_max_residual_force_n: float = 1.0
+    payload_check_max_residual_torque_nm: float = 0.1
     # TCP in the flange frame (m, rotation vector rad), checked on connect and set if it differs by more than
     # 1 mm / 0.01 rad; None keeps the controller's. The observation's pose and F/T are at this TCP.
     tcp_offset: tuple[float, float, float, float, float, float] | None = None
@@ -103,6 +118,8 @@ class UrRtdeSettings:
             raise ValueError(f"controller_watchdog_hz must be positive, got {self.controller_watchdog_hz}")
         if self.max_cycle_gap_s <= 1.0 / self.frequency_hz:
             raise ValueError(f"max_cycle_gap_s ({self.max_cycle_gap_s}) must exceed one period")
+        if not 0.05 <= self.payload_check_tilt_rad <= 1.0:
+            raise ValueError(f"payload_check_tilt_rad must lie in [0.05, 1.0] rad, got {self.payload_check_tilt_rad}")
 
 
 @dataclass

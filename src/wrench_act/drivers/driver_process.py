@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from wrench_act.arm.interface import ArmState, HandleCalibration
+from wrench_act.arm.interface import ArmState, HandleCalibration, PayloadCheck
 from wrench_act.drivers.config_ur_rtde import DriverProcessSettings
 from wrench_act.errors import ArmConnectionLostError, ArmNotConnectedError, SafetyFaultError, WrenchActError
 
@@ -43,6 +43,7 @@ LAST_WORDS = 0
 CALLS = frozenset(
     {
         "connect",
+        "connect_checking_payload",
         "read_state",
         "read_follower_state",
         "command_wrench",
@@ -111,16 +112,21 @@ class DriverProcess:
 
     # ------------------------------------------------------------------------------------------ lifecycle
     def connect(self) -> None:
+        self._open("connect", self.connect_timeout_s)
+
+    def _open(self, method: str, timeout_s: float) -> Any:
+        """Start the driver process and call its `method` (a way to connect); on any failure the process ends."""
         if self._proc is not None:
             raise WrenchActError(f"{self.name}: already connected")
         self._start()
         try:
-            self._call("connect", timeout_s=self.connect_timeout_s)
+            reply = self._call(method, timeout_s=timeout_s)
         except BaseException:
             self._closing = True
             self._reap(quit_first=True)
             raise
         self._connected = True
+        return reply
 
     def disconnect(self) -> None:
         """The arm's stop sequence in the driver process, then the process ends (killed if it does not)."""
@@ -270,6 +276,9 @@ class FollowerDriverProcess(DriverProcess):
 
     def rezero_force_sensor(self) -> None:
         self._call("rezero_force_sensor", timeout_s=self.motion_timeout_s)
+
+    def connect_checking_payload(self) -> PayloadCheck:
+        return self._open("connect_checking_payload", self.connect_timeout_s + self.motion_timeout_s)
 
 
 class LeaderDriverProcess(DriverProcess):

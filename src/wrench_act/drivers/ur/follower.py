@@ -27,8 +27,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from wrench_act.arm.interface import ArmState, ForceModeSettings
+from wrench_act.arm.interface import ArmState, ForceModeSettings, PayloadCheck
 from wrench_act.control.command_loop import CommandLoop
+from wrench_act.control.handle_gravity import calibration_orientations
+from wrench_act.control.payload_check import fit_payload_error, payload_check_problems
 from wrench_act.drivers.config_ur_rtde import UrRtdeSettings
 from wrench_act.drivers.leader_stream import LeaderStreamReceiver
 from wrench_act.drivers.ur.constants import (
@@ -53,12 +55,13 @@ from wrench_act.errors import (
     ArmConnectionLostError,
     ArmNotConnectedError,
     InvalidWrenchError,
+    PayloadMismatchError,
     SafetyFaultError,
     WrenchActError,
     ZeroingRefusedError,
 )
 from wrench_act.safety import ContactForceLimitError, check_wrench
-from wrench_act.spatial import rotvec_to_matrix, transport_wrench, unwrap_rotvec
+from wrench_act.spatial import matrix_to_rotvec, rotvec_to_matrix, transport_wrench, unwrap_rotvec
 
 logger = logging.getLogger(__name__)
 
@@ -157,6 +160,18 @@ class UrRtdeFollowerArm:
         return self._control is not None
 
     def connect(self) -> None:
+        self._connect(check_payload=False)
+
+    def connect_checking_payload(self) -> PayloadCheck:
+        """Connect, checking the configured payload before force mode starts: the tool tilts about its TCP through
+        five orientations at rest and returns (keep clear of it). Raises `PayloadMismatchError`, disconnected, when
+        the payload is off by more than the settings' limits."""
+        check = self._connect(check_payload=True)
+        assert check is not None
+        return check
+
+    def _connect(self, check_payload: bool) -> PayloadCheck | None:
+        check = None
         rtde_control, rtde_receive = import_rtde()
         s = self.settings
         flags = rtde_control.RTDEControlInterface.FLAG_UPLOAD_SCRIPT
@@ -171,6 +186,8 @@ class UrRtdeFollowerArm:
             # Constructing the control interface stops any running program and starts ur_rtde's control script.
             self._control = rtde_control.RTDEControlInterface(self.robot_ip, s.frequency_hz, flags)
             self._configure()
+            if check_payload:
+                check = self._check_payload()
             if s.leader_stream is not None:
                 self._stream = LeaderStreamReceiver(s.leader_stream)
                 self._stream_received_s = time.monotonic()
@@ -199,6 +216,7 @@ class UrRtdeFollowerArm:
         self._thread = threading.Thread(target=self._run, name=f"ur_rtde-{self.robot_ip}", daemon=True)
         self._thread.start()
         logger.info("UR5e %s in force mode (driver loop %.0f Hz)", self.robot_ip, s.frequency_hz)
+        return check
 
     def _check_robot_ready(self) -> None:
         r = self._receive
@@ -253,6 +271,79 @@ class UrRtdeFollowerArm:
         if not c.zeroFtSensor():
             raise SafetyFaultError(f"UR5e {self.robot_ip}: zeroFtSensor was refused")
         time.sleep(ZERO_FT_SETTLE_S)
+
+    def _check_payload(self) -> PayloadCheck:
+        """Tilt the tool about its TCP through the check's orientations with moveL (position control: force mode
+        has not started), read the load at rest in each, return to the start and fit the payload's error."""
+        s = self.settings
+        start = np.asarray(self._receive.getActualTCPPose(), dtype=float)
+        readings, rotations = [], []
+        for r_tcp in calibration_orientations(rotvec_to_matrix(start[3:]), s.payload_check_tilt_rad):
+            self._move_for_payload_check(np.concatenate([start[:3], matrix_to_rotvec(r_tcp)]))
+            reading, r_base_flange = self._load_at_rest_in_flange()
+            readings.append(reading)
+            rotations.append(r_base_flange)
+        self._move_for_payload_check(start)
+        configured_cog = s.payload_cog_m if s.payload_cog_m is not None else tuple(self._receive.getPayloadCog())
+        configured_kg = s.payload_mass_kg if s.payload_mass_kg is not None else float(self._receive.getPayload())
+        gravity = np.asarray(s.gravity_base_m_s2, dtype=float)
+        check = fit_payload_error(np.stack(readings), np.stack(rotations), gravity, configured_kg, configured_cog)
+        logger.info(
+            "UR5e %s: payload check: the tool weighs %.3f kg (configured %.3f kg), centre of gravity %s m (configured "
+            "%s m), residual %.2f N / %.3f Nm over %d orientations",
+            self.robot_ip,
+            check.measured_mass_kg,
+            configured_kg,
+            np.round(check.measured_cog_m, 4).tolist(),
+            list(configured_cog),
+            check.residual_force_n,
+            check.residual_torque_nm,
+            check.poses,
+        )
+        problems = payload_check_problems(
+            check,
+            s.payload_check_max_mass_error_kg,
+            s.payload_check_max_moment_error_nm,
+            s.payload_check_max_residual_force_n,
+            s.payload_check_max_residual_torque_nm,
+            float(np.linalg.norm(gravity)),
+        )
+        if problems:
+            raise PayloadMismatchError(
+                f"UR5e {self.robot_ip}: the payload check failed: " + "; ".join(problems) + ". Force mode was not "
+                "started: correct the payload in the robot's ur_rtde settings (or on the pendant) and check again"
+            )
+        return check
+
+    def _move_for_payload_check(self, pose: np.ndarray) -> None:
+        s = self.settings
+        if not self._control.moveL(list(pose), s.payload_check_speed_m_s, s.payload_check_acceleration_m_s2):
+            raise SafetyFaultError(
+                f"UR5e {self.robot_ip}: moveL to {np.round(pose, 4).tolist()} for the payload check was refused"
+            )
+        time.sleep(s.payload_check_settle_s)
+
+    def _load_at_rest_in_flange(self) -> tuple[np.ndarray, np.ndarray]:
+        """The mean actual_TCP_force over the sample time (6,) in the flange frame (N, Nm about the flange) and the
+        flange's rotation (3, 3) (flange -> base); refused while the tool moves."""
+        s, r = self.settings, self._receive
+        samples = []
+        deadline = time.monotonic() + s.payload_check_sample_s
+        while True:
+            speed = np.asarray(r.getActualTCPSpeed(), dtype=float)
+            if np.linalg.norm(speed[:3]) > s.zero_ft_max_speed_m_s:
+                raise PayloadMismatchError(
+                    f"UR5e {self.robot_ip}: the tool moves at {np.linalg.norm(speed[:3]):.3f} m/s during the payload "
+                    f"check (limit {s.zero_ft_max_speed_m_s} m/s): keep clear of it and check again"
+                )
+            samples.append(np.asarray(r.getActualTCPForce(), dtype=float))
+            if time.monotonic() >= deadline:
+                break
+            time.sleep(1.0 / s.frequency_hz)
+        pose = np.asarray(r.getActualTCPPose(), dtype=float)
+        r_base_flange = rotvec_to_matrix(pose[3:]) @ rotvec_to_matrix(self._tcp_offset[3:]).T
+        mean = np.mean(samples, axis=0)
+        return np.concatenate([r_base_flange.T @ mean[:3], r_base_flange.T @ mean[3:]]), r_base_flange
 
     def _check_tcp_offset(self) -> None:
         """Make the controller's TCP the configured one: the pose and F/T the robot reports are at the TCP, so a

@@ -2,13 +2,21 @@
 
 import logging
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
+import draccus
 import numpy as np
 from lerobot.robots.robot import Robot
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
-from wrench_act.arm.interface import FollowerArm, ResettableScene, RezeroableForceSensor
+from wrench_act.arm.interface import (
+    FollowerArm,
+    PayloadCheck,
+    PayloadCheckable,
+    ResettableScene,
+    RezeroableForceSensor,
+)
 from wrench_act.backends import make_follower_backend
 from wrench_act.errors import InvalidWrenchError
 from wrench_act.features import GRIPPER_NAME, action_features, action_names, camera_features, state_features
@@ -25,7 +33,8 @@ class UR5eFollower(Robot):
     name = "ur5e_follower"
 
     def __init__(self, config: UR5eFollowerConfig) -> None:
-        super().__init__(config)
+        self.payload_check: PayloadCheck | None = None
+        super().__init__(config)  # loads a saved payload check through `_load_calibration`
         self.config = config
         self.arm: FollowerArm | None = None
         self.cameras: dict[str, Any] = {}
@@ -46,7 +55,14 @@ class UR5eFollower(Robot):
 
     @property
     def is_calibrated(self) -> bool:
-        return True
+        """A passed payload check is saved for the configured payload, or the backend needs none (the twin)."""
+        if self.arm is not None and not isinstance(self.arm, PayloadCheckable):
+            return True
+        check, settings = self.payload_check, self.config.ur_rtde
+        if check is None or settings.payload_mass_kg is None:
+            return False
+        cog = settings.payload_cog_m if settings.payload_cog_m is not None else check.configured_cog_m
+        return check.configured_mass_kg == settings.payload_mass_kg and tuple(check.configured_cog_m) == tuple(cog)
 
     def connect(self, calibrate: bool = True) -> None:
         if self.is_connected:
@@ -60,10 +76,44 @@ class UR5eFollower(Robot):
         except Exception:
             self._close()
             raise
+        if not self.is_calibrated:
+            logger.warning(
+                "%s: no passed payload check is saved for payload_mass_kg=%s, payload_cog_m=%s; a wrong payload makes "
+                "force mode drift as the tool turns. Check it once with lerobot-calibrate --robot.type=%s "
+                "--robot.backend=%s --robot.id=%s ... (the tool tilts about its TCP; keep clear)",
+                self,
+                c.ur_rtde.payload_mass_kg,
+                c.ur_rtde.payload_cog_m,
+                self.name,
+                c.backend,
+                self.id,
+            )
         logger.info("%s connected (backend=%s, task=%s)", self, c.backend, c.task)
 
     def calibrate(self) -> None:
-        """Nothing to calibrate: the UR5e reports calibrated kinematics; F/T tare happens on entering force mode."""
+        """The payload check, where the backend has one (a real arm; the twin's compensation is exact): force mode
+        stops, the tool tilts about its TCP through five orientations at rest and returns (keep clear), the check is
+        saved where LeRobot keeps robot calibrations, and force mode starts again. A failed check raises
+        `PayloadMismatchError` naming the field to correct, with force mode off and nothing saved. It never runs
+        on connect: a follower that turns its tool unasked could strike the scene around it."""
+        arm = self._require()
+        if not isinstance(arm, PayloadCheckable):
+            logger.info("%s: the %s backend's payload needs no check", self, self.config.backend)
+            return
+        arm.disconnect()  # the check's moves run before force mode, on a fresh control script
+        self.payload_check = arm.connect_checking_payload()
+        self._save_calibration()
+        logger.info("%s: payload check passed, saved to %s", self, self.calibration_fpath)
+
+    def _load_calibration(self, fpath: Path | None = None) -> None:
+        fpath = self.calibration_fpath if fpath is None else fpath
+        with open(fpath) as f, draccus.config_type("json"):
+            self.payload_check = draccus.load(PayloadCheck, f)
+
+    def _save_calibration(self, fpath: Path | None = None) -> None:
+        fpath = self.calibration_fpath if fpath is None else fpath
+        with open(fpath, "w") as f, draccus.config_type("json"):
+            draccus.dump(self.payload_check, f, indent=4)
 
     def configure(self) -> None:
         """Force-mode settings are applied on connect."""
