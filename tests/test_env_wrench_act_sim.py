@@ -97,6 +97,25 @@ def test_the_step_log_follows_the_peg_from_above_the_block_down_onto_it(tmp_path
     assert last["outcome"]["lateral_error_mm"] > 16.0
 
 
+@pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])
+def test_the_step_log_records_a_pick_and_place_task_s_done_flag(tmp_path, task: str) -> None:
+    """The pick-and-place goals carry a flag (the clip snapped, the prongs seated) beside their positions: the
+    step log keeps it a flag."""
+    log = tmp_path / "steps.jsonl"
+    cfg = WrenchActSimEnvConfig(task=task, camera_height=H, camera_width=W, episode_length=3, step_log=str(log))
+    vec = cfg.create_envs(1)["wrench_act_sim"][0]
+    try:
+        vec.reset(seed=[0])
+        for _ in range(3):
+            vec.step(np.zeros((1, 7)))
+    finally:
+        vec.close()
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(records) == 3
+    assert all(r["goal"]["done"] is False for r in records)
+    assert len(records[0]["goal"]["part_bottom"]) == 3
+
+
 def test_a_batch_runs_each_seeded_episode_once_and_no_unseeded_episode_after_it(tmp_path) -> None:
     """lerobot-eval steps a batch until its slowest episode ends: a finished sub-env stays frozen (no autoreset
     into an unseeded episode that would land in the episode log) until the next rollout's reset."""

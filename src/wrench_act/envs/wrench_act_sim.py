@@ -17,6 +17,12 @@ from wrench_act.sim.follower_arm import TwinFollowerArm
 from wrench_act.stats import force_percentile
 
 
+def _rounded(value: np.ndarray) -> list | bool | float:
+    """A goal entry for the step log: positions to 0.01 mm, flags (the task's `done`) as they are."""
+    array = np.asarray(value)
+    return array.tolist() if array.dtype == bool else np.round(array, 5).tolist()
+
+
 class WrenchActSimEnv(gym.Env):
     """One twin episode per reset. Observation: {"agent_pos": (19,), "pixels": {top, side, wrist}}, and with
     `oracle_state` also "environment_state": the task's object positions (m, base frame)."""
@@ -109,7 +115,7 @@ class WrenchActSimEnv(gym.Env):
             "action": np.round(action, 4).tolist(),
             "tcp_pose": np.round(state.tcp_pose, 5).tolist(),
             "tcp_wrench": np.round(state.tcp_wrench, 3).tolist(),
-            "goal": {name: np.round(value, 5).tolist() for name, value in twin.goal().items()},
+            "goal": {name: _rounded(value) for name, value in twin.goal().items()},
             "outcome": twin.outcome(),
         }
         path = Path(self.config.step_log)
