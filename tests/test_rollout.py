@@ -186,8 +186,9 @@ def test_stalled_policy_releases_the_arm_to_zero_wrench_plus_damping(make_follow
 @REAL_TIME_ON_SHARED_CORES
 def test_slow_first_camera_frame_comes_before_the_episode_clock(make_follower) -> None:
     """A camera whose first frame takes 150 ms (a RealSense starting, a twin camera thread creating its OpenGL
-    context): the loop observes before time zero, so the first periods still meet their deadlines. Without that,
-    periods 0-6 miss on every try; a training run beside it made period 2 miss once in a rehearsal."""
+    context): the loop observes before time zero, so the first periods still meet their deadlines. Observed at time
+    zero instead, the 150 ms would overrun periods 0-6 whatever the load; a training run beside this test made
+    period 2 miss once in a rehearsal, hence the reruns."""
     from lerobot.utils.feature_utils import hw_to_dataset_features
 
     from wrench_act.rollout.loop import run_episode
