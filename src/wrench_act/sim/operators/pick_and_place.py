@@ -240,8 +240,9 @@ def _fuse_params() -> PickPlaceParams:
     # the same way every time (a push growing by 1 N a period snaps it just past 15 N, a peak that a policy
     # imitating it only slightly too softly never reaches). After the snap the push eases off 1 N a period, so
     # that the press lasts long enough to be learnt and the F/T reading shows when to let go
-    # (docs/learning_every_task.md). The hand is as stiff as the peg's: a push 1 N off rests 1 mm from the aim.
-    return PickPlaceParams(press_step_n=25.0, ease_step_n=1.0, hand_stiffness_n_m=1000.0, hand_damping_ns_m=45.0)
+    # (docs/learning_every_task.md). The hand stays at 250 N/m: with the peg's 1000 N/m the policy swept its open
+    # fingers into the fuse's top on the way to the pick and knocked it over in 50 of 50 rollouts.
+    return PickPlaceParams(press_step_n=25.0, ease_step_n=1.0)
 
 
 class FuseClippingOperator(_BilateralPickPlace):
