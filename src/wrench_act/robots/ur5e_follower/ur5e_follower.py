@@ -1,4 +1,9 @@
-"""`ur5e_follower`: observations are TCP pose, twist, F/T wrench, gripper and three cameras; the action is a wrench."""
+"""`ur5e_follower`: observations are TCP pose, twist, F/T wrench, gripper and three cameras; the action is a wrench.
+
+Calibration (`lerobot-calibrate --robot.type=ur5e_follower --robot.backend=ur_rtde ...`) checks a real arm's
+payload setting and saves the check where LeRobot keeps robot calibrations,
+`<HF_LEROBOT_CALIBRATION>/robots/ur5e_follower/<id>.json`; the twin needs none.
+"""
 
 import logging
 from functools import cached_property
