@@ -34,11 +34,8 @@ def _fresh_scene() -> None:
     assert dashboard(HOST, "fake reset 0").startswith("fake: scene reset")
 
 
-def test_the_fit_recovers_a_payload_s_mass_and_centre_of_gravity_errors_from_five_orientations() -> None:
-    """Readings made from the model (a tool 0.3 kg heavier than entered, its centre 2 cm further out, a zero taken
-    at the start orientation) give back those errors, and the limits name the mass and the centre of gravity."""
-    true_kg, true_cog = 1.35, np.array([0.0, 0.0, 0.085])
-    set_kg, set_cog = 1.05, np.array([0.0, 0.0, 0.065])
+def _model_check(true_kg: float, true_cog: np.ndarray, set_kg: float, set_cog: np.ndarray):
+    """The payload check on readings made from the model, zeroed at the start orientation, and its problems."""
     rotations = calibration_orientations(rotvec_to_matrix(np.array([np.pi, 0.0, 0.0])), 0.5)
 
     def compensated(r: np.ndarray) -> np.ndarray:
@@ -48,12 +45,26 @@ def test_the_fit_recovers_a_payload_s_mass_and_centre_of_gravity_errors_from_fiv
     zero = compensated(rotations[0])
     readings = np.stack([compensated(r) - zero for r in rotations])
     check = fit_payload_error(readings, np.stack(rotations), GRAVITY, set_kg, tuple(set_cog))
-    assert check.measured_mass_kg == pytest.approx(true_kg, abs=1e-9)
+    return check, payload_check_problems(check, 0.15, 0.15, 1.0, 0.1, 9.80665)
+
+
+def test_the_fit_recovers_a_payload_s_mass_and_centre_of_gravity_errors_from_five_orientations() -> None:
+    """A tool 0.3 kg heavier than entered, its centre 2 cm further out: the check gives back both, and the limits
+    name the mass and the centre of gravity."""
+    true_cog = np.array([0.0, 0.0, 0.085])
+    check, problems = _model_check(1.35, true_cog, 1.05, np.array([0.0, 0.0, 0.065]))
+    assert check.measured_mass_kg == pytest.approx(1.35, abs=1e-9)
     assert np.allclose(check.measured_cog_m, true_cog, atol=1e-9)
-    problems = payload_check_problems(check, 0.15, 0.15, 1.0, 0.1, 9.80665)
     assert len(problems) == 2
     assert "payload_mass_kg is 1.050 kg but the tool weighs 1.350 kg" in problems[0]
     assert "payload_cog_m" in problems[1]
+
+
+def test_a_right_mass_with_a_wrong_centre_of_gravity_is_refused() -> None:
+    """The mass error is exactly zero, so only the first moment tells: the centre 3 cm off is 0.31 Nm of weight."""
+    check, problems = _model_check(1.05, np.array([0.0, 0.0, 0.095]), 1.05, np.array([0.0, 0.0, 0.065]))
+    assert check.mass_error_kg == pytest.approx(0.0, abs=1e-9)
+    assert len(problems) == 1 and "payload_cog_m" in problems[0]
 
 
 def test_the_stock_lerobot_calibrate_checks_the_follower_s_payload_and_saves_it(fake, tmp_path) -> None:

@@ -12,6 +12,8 @@ where b_f (N) and b_t (Nm) are the sensor's bias. Both lines are linear in the u
 identify them by linear least squares. The operator's wrench is the reading minus the bias and the handle's weight.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from wrench_act.arm.interface import HandleCalibration
@@ -54,10 +56,24 @@ def rebias_at_rest(
     return calibration.with_bias(np.asarray(raw_wrench_at_rest, dtype=float) - weight)
 
 
-def fit_handle(
+@dataclass(frozen=True)
+class GravityLoadFit:
+    """A least-squares fit of a load's weight on an F/T sensor: mass (kg), first moment m c (kg m, sensor frame),
+    the sensor's bias (N, Nm) and the RMS residual over the readings (N, Nm)."""
+
+    mass_kg: float
+    first_moment_kg_m: np.ndarray
+    force_bias_n: np.ndarray
+    torque_bias_nm: np.ndarray
+    residual_force_n: float
+    residual_torque_nm: float
+    poses: int
+
+
+def fit_gravity_load(
     raw_wrenches: np.ndarray, r_base_sensors: np.ndarray, gravity_base_m_s2: np.ndarray
-) -> HandleCalibration:
-    """Least-squares handle mass, centre of mass and sensor bias from untouched readings.
+) -> GravityLoadFit:
+    """Least-squares mass, first moment and sensor bias from untouched readings.
 
     raw_wrenches: (n, 6) mean readings at rest (N, Nm, sensor frame); r_base_sensors: (n, 3, 3) the sensor's rotation
     at each. Raises `ValueError` when the orientations do not identify the model (fewer than three gravity
@@ -68,7 +84,7 @@ def fit_handle(
     g = np.asarray(gravity_base_m_s2, dtype=float)
     n = len(raw)
     if n < 3 or raw.shape != (n, 6) or rotations.shape != (n, 3, 3):
-        raise ValueError(f"fit_handle needs >= 3 readings (n, 6) and rotations (n, 3, 3), got {raw.shape}")
+        raise ValueError(f"a gravity-load fit needs >= 3 readings (n, 6) and rotations (n, 3, 3), got {raw.shape}")
     g_sensor = np.einsum("nji,j->ni", rotations, g)  # R^T g per pose
     # force = b_f + m g_s: unknowns (b_f, m)
     a_force = np.zeros((3 * n, 4))
@@ -82,21 +98,36 @@ def fit_handle(
     for name, a in (("force", a_force), ("torque", a_torque)):
         singular = np.linalg.svd(a, compute_uv=False)
         if singular[-1] < MIN_SINGULAR_VALUE_RATIO * singular[0]:
-            raise ValueError(f"the calibration orientations do not identify the handle's {name} model")
+            raise ValueError(f"the calibration orientations do not identify the load's {name} model")
     x_force, *_ = np.linalg.lstsq(a_force, raw[:, :3].reshape(-1), rcond=None)
     x_torque, *_ = np.linalg.lstsq(a_torque, raw[:, 3:].reshape(-1), rcond=None)
-    mass = float(x_force[3])
-    com = x_torque[3:] / mass if abs(mass) > 1e-6 else np.zeros(3)
     res_f = a_force @ x_force - raw[:, :3].reshape(-1)
     res_t = a_torque @ x_torque - raw[:, 3:].reshape(-1)
-    return HandleCalibration(
-        mass_kg=mass,
-        com_in_sensor_m=tuple(float(v) for v in com),
-        force_bias_n=tuple(float(v) for v in x_force[:3]),
-        torque_bias_nm=tuple(float(v) for v in x_torque[:3]),
+    return GravityLoadFit(
+        mass_kg=float(x_force[3]),
+        first_moment_kg_m=x_torque[3:],
+        force_bias_n=x_force[:3],
+        torque_bias_nm=x_torque[:3],
         residual_force_n=float(np.sqrt(np.mean(res_f**2))),
         residual_torque_nm=float(np.sqrt(np.mean(res_t**2))),
         poses=n,
+    )
+
+
+def fit_handle(
+    raw_wrenches: np.ndarray, r_base_sensors: np.ndarray, gravity_base_m_s2: np.ndarray
+) -> HandleCalibration:
+    """The handle's mass, centre of mass and the sensor's bias from untouched readings (see `fit_gravity_load`)."""
+    fit = fit_gravity_load(raw_wrenches, r_base_sensors, gravity_base_m_s2)
+    com = fit.first_moment_kg_m / fit.mass_kg if abs(fit.mass_kg) > 1e-6 else np.zeros(3)
+    return HandleCalibration(
+        mass_kg=fit.mass_kg,
+        com_in_sensor_m=tuple(float(v) for v in com),
+        force_bias_n=tuple(float(v) for v in fit.force_bias_n),
+        torque_bias_nm=tuple(float(v) for v in fit.torque_bias_nm),
+        residual_force_n=fit.residual_force_n,
+        residual_torque_nm=fit.residual_torque_nm,
+        poses=fit.poses,
     )
 
 

@@ -16,7 +16,7 @@ orientation the error hides in b, which is why a check relative to the last zero
 import numpy as np
 
 from wrench_act.arm.interface import PayloadCheck
-from wrench_act.control.handle_gravity import fit_handle
+from wrench_act.control.handle_gravity import fit_gravity_load
 
 
 def fit_payload_error(
@@ -28,14 +28,13 @@ def fit_payload_error(
 ) -> PayloadCheck:
     """The payload error from (n, 6) mean readings at rest (the environment's wrench on the tool, payload-
     compensated: N, Nm, flange frame, torque about the flange) at (n, 3, 3) flange rotations. Raises `ValueError`
-    when the orientations do not identify it (see `fit_handle`)."""
-    fit = fit_handle(readings_in_flange, r_base_flanges, gravity_base_m_s2)
-    first_moment = fit.mass_kg * np.asarray(fit.com_in_sensor_m)
+    when the orientations do not identify it (see `fit_gravity_load`)."""
+    fit = fit_gravity_load(readings_in_flange, r_base_flanges, gravity_base_m_s2)
     return PayloadCheck(
         configured_mass_kg=float(configured_mass_kg),
         configured_cog_m=tuple(float(v) for v in configured_cog_m),
         mass_error_kg=fit.mass_kg,
-        first_moment_error_kg_m=tuple(float(v) for v in first_moment),
+        first_moment_error_kg_m=tuple(float(v) for v in fit.first_moment_kg_m),
         residual_force_n=fit.residual_force_n,
         residual_torque_nm=fit.residual_torque_nm,
         poses=fit.poses,
