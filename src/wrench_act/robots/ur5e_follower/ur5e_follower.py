@@ -10,11 +10,11 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-import draccus
 import numpy as np
 from lerobot.robots.robot import Robot
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
+from wrench_act.arm.calibration_file import read_calibration, write_calibration
 from wrench_act.arm.interface import (
     FollowerArm,
     PayloadCheck,
@@ -111,14 +111,10 @@ class UR5eFollower(Robot):
         logger.info("%s: payload check passed, saved to %s", self, self.calibration_fpath)
 
     def _load_calibration(self, fpath: Path | None = None) -> None:
-        fpath = self.calibration_fpath if fpath is None else fpath
-        with open(fpath) as f, draccus.config_type("json"):
-            self.payload_check = draccus.load(PayloadCheck, f)
+        self.payload_check = read_calibration(PayloadCheck, self.calibration_fpath if fpath is None else fpath)
 
     def _save_calibration(self, fpath: Path | None = None) -> None:
-        fpath = self.calibration_fpath if fpath is None else fpath
-        with open(fpath, "w") as f, draccus.config_type("json"):
-            draccus.dump(self.payload_check, f, indent=4)
+        write_calibration(self.payload_check, self.calibration_fpath if fpath is None else fpath)
 
     def configure(self) -> None:
         """Force-mode settings are applied on connect."""

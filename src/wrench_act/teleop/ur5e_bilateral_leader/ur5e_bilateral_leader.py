@@ -15,10 +15,10 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-import draccus
 from lerobot.teleoperators.teleoperator import Teleoperator
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
+from wrench_act.arm.calibration_file import read_calibration, write_calibration
 from wrench_act.arm.interface import HandleCalibration
 from wrench_act.backends import make_leader_backend
 from wrench_act.errors import SafetyFaultError
@@ -100,14 +100,10 @@ class UR5eBilateralLeader(Teleoperator):
             self._start_mirroring()
 
     def _load_calibration(self, fpath: Path | None = None) -> None:
-        fpath = self.calibration_fpath if fpath is None else fpath
-        with open(fpath) as f, draccus.config_type("json"):
-            self.handle = draccus.load(HandleCalibration, f)
+        self.handle = read_calibration(HandleCalibration, self.calibration_fpath if fpath is None else fpath)
 
     def _save_calibration(self, fpath: Path | None = None) -> None:
-        fpath = self.calibration_fpath if fpath is None else fpath
-        with open(fpath, "w") as f, draccus.config_type("json"):
-            draccus.dump(self.handle, f, indent=4)
+        write_calibration(self.handle, self.calibration_fpath if fpath is None else fpath)
 
     def configure(self) -> None:
         """Servo parameters are applied on connect."""
