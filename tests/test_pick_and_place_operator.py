@@ -124,6 +124,31 @@ def test_the_part_comes_down_as_it_closes_in_on_its_aim_without_waiting_to_be_al
     assert heights_m[20] < heights_m[-1] - 0.005  # 10 mm off, already coming down from the carry height
 
 
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_the_open_fingers_travel_at_the_carry_height_and_come_down_only_over_the_part(goal, style: str) -> None:
+    """The approach's fingertip height is a continuous, rising function of the horizontal distance to the part: a
+    hand that comes in at the part top's height 60 mm out, where it would knock the part over, is aimed at the carry
+    height, and the fingers lower to their clearance above the part top only as they arrive over it."""
+    operator = (make_operator if style == "bilateral" else make_vr_operator)("fan_insertion", seed=0)
+    operator.params.aim_noise_m = 0.0
+    top = goal["part_top"]
+    heights_m = []
+    for off_part_m in np.arange(0.0, 0.06, 0.0005):
+        operator.reset()
+        obs = _input(goal)
+        obs.tcp_pose = obs.tcp_pose.copy()
+        obs.tcp_pose[:3] = top + np.array([off_part_m, 0.0, 0.0])
+        target, gripper, _ = operator.plan(obs)
+        assert operator.phase == "approach" and gripper == 0.0
+        heights_m.append(target[2] - top[2])
+    heights_m = np.array(heights_m)
+    p = operator.params
+    assert heights_m[0] == pytest.approx(p.approach_clearance_m)
+    assert np.all(np.diff(heights_m) >= 0.0)
+    assert np.max(np.diff(heights_m)) <= p.funnel_slope * 0.0005 + 1e-9  # no step anywhere
+    assert heights_m[-1] == pytest.approx(p.carry_height_m - top[2])
+
+
 @pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])
 def test_no_decision_reads_the_episode_clock(task: str) -> None:
     """Along a whole scripted episode, the same observation at another time gives the same action."""

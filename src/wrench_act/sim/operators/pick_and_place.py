@@ -5,7 +5,9 @@ image, each with an error at the scale of one wrist-camera pixel at 96 x 128 (as
 in the hand, the finger closure, and the felt wrench and the arm's pose. Every decision is a rule on those, never
 on a timer, so that a policy seeing the same can predict the next action:
 
-- open above the part, then lower until the gripper housing touches the part top;
+- come over the part along a funnel (the fingertips' height above the part top grows with the horizontal distance
+  to it, up to the carry height), so that the open fingers stay clear of the part until they are above it; then
+  lower until the gripper housing touches the part top;
 - close; lift once the fingers have closed on the part;
 - carry the part to the aim point of its place along a funnel: the hand's height above the entry (the clip plate,
   the rib's top) is a continuous function of the part's horizontal distance to the aim, so the part comes down
@@ -36,8 +38,10 @@ class PickPlaceParams:
     """The person's hand and eyes (m, N, N/m, Ns/m, s; closure 0 open .. 1 closed)."""
 
     carry_height_m: float = 0.13  # tcp height while carrying
+    approach_clearance_m: float = 0.02  # the fingertips above the part top when the fingers are over it
     # The funnel: the part's bottom is aimed `funnel_slope` m above the entry per m of horizontal distance to the aim
     # beyond `funnel_flat_m`; within it, into the entry to touch it, the touch fading out over `funnel_touch_ramp_m`.
+    # The approach to the part follows the same slope, the fingertips above the part top.
     funnel_slope: float = 1.5
     funnel_flat_m: float = 0.001
     funnel_touch_ramp_m: float = 0.001
@@ -115,10 +119,12 @@ class _PickPlacePhases(abc.ABC):
         hand_offset = tcp - bottom  # the part's bottom as held in the hand
         if self.phase == "approach":
             # Fingertips clear of the part top before the open fingers come down around it.
-            target = np.array([*(top[:2] + self._part_aim), top[2] + 0.02])
-            if np.linalg.norm(target - tcp) < 0.002 and slow:
+            over_part = np.array([*(top[:2] + self._part_aim), top[2] + p.approach_clearance_m])
+            if np.linalg.norm(over_part - tcp) < 0.002 and slow:
                 self.phase = "descend"
-            return target, 0.0, "spring"
+            beyond = max(float(np.linalg.norm(over_part[:2] - tcp[:2])) - p.funnel_flat_m, 0.0)
+            height = min(over_part[2] + p.funnel_slope * beyond, max(p.carry_height_m, over_part[2]))
+            return np.array([*over_part[:2], height]), 0.0, "spring"
         if self.phase == "descend":
             target = np.array([*(top[:2] + self._part_aim), top[2] - PALM_ABOVE_TCP_M])
             if contact and tcp[2] < target[2] + 0.005:
