@@ -246,9 +246,8 @@ def _fuse_params() -> PickPlaceParams:
     # the same way every time (a push growing by 1 N a period snaps it just past 15 N, a peak that a policy
     # imitating it only slightly too softly never reaches). After the snap the push eases off 1 N a period, so
     # that the press lasts long enough to be learnt and the F/T reading shows when to let go
-    # (docs/learning_every_task.md). The hand stays soft: with the peg's stiffer one the policy knocked the fuse
-    # over on its way to the pick.
-    return PickPlaceParams(press_step_n=25.0, ease_step_n=1.0)
+    # (docs/learning_every_task.md). The hand is as stiff as the peg's.
+    return PickPlaceParams(press_step_n=25.0, ease_step_n=1.0, hand_stiffness_n_m=1000.0, hand_damping_ns_m=45.0)
 
 
 class FuseClippingOperator(_BilateralPickPlace):
