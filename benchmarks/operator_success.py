@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from wrench_act.scripts.scripted_episode import STYLES, run_scripted_episode
+from wrench_act.sim.demo_disturbance import DemoDisturbance
 from wrench_act.sim.tasks import TASKS
 from wrench_act.stats import wilson_interval
 
@@ -21,13 +22,18 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--tasks", nargs="+", default=list(TASKS), choices=list(TASKS))
     p.add_argument("--json", type=Path, default=None, help="write the result here")
+    p.add_argument("--disturbance_n", type=float, default=0.0, help="per-axis std of the follower's push (N)")
+    p.add_argument("--disturbance_time_constant_s", type=float, default=0.3, help="its correlation time (s)")
     args = p.parse_args()
+    disturbance = DemoDisturbance(args.disturbance_n, args.disturbance_time_constant_s)
     rows = []
     print(f"{'task':22s} {'style':10s} {'success':>9s} {'95% CI':>12s} {'median t':>9s} {'median p99 F':>13s}")
     for task in args.tasks:
         for style in STYLES:
             t0 = time.perf_counter()
-            results = [run_scripted_episode(task, style, args.seed + k) for k in range(args.episodes)]
+            results = [
+                run_scripted_episode(task, style, args.seed + k, disturbance=disturbance) for k in range(args.episodes)
+            ]
             n_ok = sum(r.success for r in results)
             lo, hi = wilson_interval(n_ok, len(results))
             rows.append(
@@ -37,6 +43,8 @@ def main() -> None:
                     "successes": n_ok,
                     "episodes": len(results),
                     "seeds": [args.seed, args.seed + args.episodes - 1],
+                    "disturbance_force_n": args.disturbance_n,
+                    "disturbance_time_constant_s": args.disturbance_time_constant_s,
                     "wilson95": [round(lo, 3), round(hi, 3)],
                     "failed_seeds": [args.seed + k for k, r in enumerate(results) if not r.success],
                     "median_time_s": round(float(np.median([r.sim_time_s for r in results])), 2),

@@ -61,8 +61,9 @@ BIN = Path(sys.executable).parent
 POLICY_STYLES = {"bilateral": "wrench", "vr": "pose"}
 # Recipe fields that a command-line argument of the same name (with dashes) overrides.
 RECIPE_ARGUMENTS = (
-    "episodes", "backbone", "pretrain_steps", "pretrain_camera", "camera_height", "camera_width", "train_steps",
-    "batch_size", "n_action_steps", "eval_episodes",
+    "episodes", "demo_disturbance_n", "demo_disturbance_time_constant_s", "backbone", "pretrain_steps",
+    "pretrain_camera", "camera_height", "camera_width", "train_steps", "batch_size", "n_action_steps",
+    "eval_episodes",
 )  # fmt: skip
 
 
@@ -141,6 +142,10 @@ class DemoConfig:
     recipes: Path | None = flag(None, check=existing_file)
     # Scripted demonstrations to generate.
     episodes: int | None = flag(None, check=unless_none(positive))
+    # The random force on the follower while the experts demonstrate (per-axis std, N; 0: none) and its
+    # correlation time (s); the dataset records the experts' commands.
+    demo_disturbance_n: float | None = flag(None, check=unless_none(non_negative))
+    demo_disturbance_time_constant_s: float | None = flag(None, check=unless_none(positive))
     # Demonstration scenes start from this seed.
     seed: int = flag(0, check=non_negative)
     # Demonstrations generated side by side, about one per core (shard k from seed + k * SHARD_SEED_STRIDE).
@@ -277,6 +282,8 @@ def demo(args: DemoConfig) -> None:
         # Object positions for pretraining the backbone, outside the observations: the policy (any LeRobot
         # policy trained on this dataset) sees only the state and the images.
         object_labels=args.backbone == "own" and args.pretrain_steps > 0,
+        disturbance_force_n=args.demo_disturbance_n,
+        disturbance_time_constant_s=args.demo_disturbance_time_constant_s,
     )
     if args.gen_jobs > 1:
         generate_sharded(gen, args.gen_jobs, out / "shards")

@@ -31,6 +31,7 @@ from wrench_act.scripts.cli_args import (
     positive,
 )
 from wrench_act.sim.config_twin import TwinPhysics
+from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce, disturbed_action
 from wrench_act.sim.operators import OPERATORS, VR_OPERATORS
 from wrench_act.sim.tasks import make_task
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
@@ -75,6 +76,11 @@ class GenerateConfig:
     # Also record `twin.object_positions`: the same object positions as labels outside the observation
     # namespace, which no policy takes as an input; they pretrain the camera backbone.
     object_labels: bool = False
+    # A random force added to what the follower executes (per-axis standard deviation, N, base frame; 0: none)
+    # while the dataset records the operator's command, so the demonstrations show recoveries (DART;
+    # `wrench_act.sim.demo_disturbance`). Its correlation time in s.
+    disturbance_force_n: float = flag(0.0, check=non_negative)
+    disturbance_time_constant_s: float = flag(0.3, check=positive)
     push_to_hub: bool = False
     private: bool = False
     # Show a progress bar (off when several datasets are generated side by side).
@@ -123,9 +129,17 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
             "style": cfg.style,
             "oracle_state": cfg.oracle_state,
             "object_labels": cfg.object_labels,
+            "disturbance_force_n": cfg.disturbance_force_n,
+            "disturbance_time_constant_s": cfg.disturbance_time_constant_s,
         }
         # Fields that older progress files do not have.
-        defaults = {"style": "bilateral", "oracle_state": False, "object_labels": False}
+        defaults = {
+            "style": "bilateral",
+            "oracle_state": False,
+            "object_labels": False,
+            "disturbance_force_n": 0.0,
+            "disturbance_time_constant_s": 0.3,
+        }
         found = {key: state.get(key, defaults.get(key)) for key in wanted}
         if found != wanted:
             raise InputError(f"--root {cfg.root} was generated with {found}; it cannot be resumed with {wanted}")
@@ -155,6 +169,8 @@ def _open_dataset(cfg: GenerateConfig, robot: UR5eFollower):
         "seed": cfg.seed,
         "oracle_state": cfg.oracle_state,
         "object_labels": cfg.object_labels,
+        "disturbance_force_n": cfg.disturbance_force_n,
+        "disturbance_time_constant_s": cfg.disturbance_time_constant_s,
         "next_attempt": 0,
         "attempts": [],
     }
@@ -179,6 +195,8 @@ def _run_episode(
     max_steps = round(twin.task.time_limit_s * cfg.fps)
     oracle_names = twin.task.oracle_state_names()
     hold_steps = round(cfg.hold_after_success_s * cfg.fps)
+    disturbance = DemoDisturbance(cfg.disturbance_force_n, cfg.disturbance_time_constant_s)
+    push = DisturbanceForce(disturbance, seed, 1.0 / cfg.fps) if disturbance.active else None
     success_step = None
     for step in range(max_steps):
         interrupt.raise_if_requested()
@@ -187,8 +205,11 @@ def _run_episode(
         objects = twin.task.oracle_state(twin.model, twin.data) if cfg.oracle_state or cfg.object_labels else None
         if cfg.oracle_state:  # by value name, as build_dataset_frame gathers observation.environment_state
             obs |= dict(zip(oracle_names, objects.tolist(), strict=True))
-        action = teleop.get_action()
-        robot.send_action(action)
+        action = teleop.get_action()  # the operator's command: the recorded action
+        if push is None:
+            robot.send_action(action)
+        else:
+            robot.send_action(disturbed_action(action, push.step(), robot.config.impedance))
         frame = {
             **build_dataset_frame(dataset.features, obs, prefix="observation"),
             **build_dataset_frame(dataset.features, action, prefix="action"),

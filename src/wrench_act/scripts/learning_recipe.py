@@ -31,6 +31,10 @@ class LearningRecipe:
         train_config: A packaged `lerobot-train` config file name.
         train_overrides: Extra `lerobot-train` arguments, name (without `--`) to value.
         episodes: Scripted demonstrations to generate.
+        demo_disturbance_n: Per-axis standard deviation of the random force added to what the follower
+            executes while the experts demonstrate (N, base frame; 0: none), so that the demonstrations show
+            recoveries (`wrench_act.sim.demo_disturbance`).
+        demo_disturbance_time_constant_s: That force's correlation time [s].
         backbone: Where the camera backbone starts: "shared" (the machine's backbone pretrained on every
             task, `shared_backbone`) or "own" (pretrained on this run's demonstrations).
         pretrain_steps: Pretraining steps of an "own" backbone (0: it starts at random).
@@ -46,6 +50,8 @@ class LearningRecipe:
     train_config: str = "train_wrench_act_cpu.json"
     train_overrides: dict[str, object] = field(default_factory=dict)
     episodes: int = 200
+    demo_disturbance_n: float = 0.0
+    demo_disturbance_time_constant_s: float = 0.3
     backbone: str = "own"
     pretrain_steps: int = 400
     pretrain_camera: str = "wrist"

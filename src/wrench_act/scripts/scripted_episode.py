@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce, disturbed_action
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
@@ -21,10 +22,15 @@ class ScriptedEpisode:
 
 
 def run_scripted_episode(
-    task: str, style: str, seed: int, on_step: Callable[[Ur5eTwin], None] | None = None
+    task: str,
+    style: str,
+    seed: int,
+    on_step: Callable[[Ur5eTwin], None] | None = None,
+    disturbance: DemoDisturbance = DemoDisturbance(),
 ) -> ScriptedEpisode:
     """One seeded episode of `task` by the scripted `style` operator, without cameras (the operators need none).
-    `on_step` sees the twin after every 20 ms step (to measure what the episode does to the scene)."""
+    `on_step` sees the twin after every 20 ms step (to measure what the episode does to the scene). The follower
+    executes the operator's command with `disturbance` added, as `wrench-act-generate` does."""
     if style not in STYLES:
         raise ValueError(f"unknown operator style {style!r}; available: {list(STYLES)}")
     twin_id = f"scripted-{task}-{style}-{seed}"
@@ -48,11 +54,13 @@ def run_scripted_episode(
     twin = robot.arm.twin
     forces, success = [], False
     try:
-        control_hz = 1.0 / robot.config.twin_physics.control_period_s
-        for _ in range(round(twin.task.time_limit_s * control_hz)):
+        period_s = robot.config.twin_physics.control_period_s
+        push = DisturbanceForce(disturbance, seed, period_s) if disturbance.active else None
+        for _ in range(round(twin.task.time_limit_s / period_s)):
             obs = robot.get_observation()
             forces.append(float(np.linalg.norm([obs["ft.fx"], obs["ft.fy"], obs["ft.fz"]])))
-            robot.send_action(teleop.get_action())
+            action = teleop.get_action()
+            robot.send_action(action if push is None else disturbed_action(action, push.step(), robot.config.impedance))
             if on_step is not None:
                 on_step(twin)
             if twin.is_success():
