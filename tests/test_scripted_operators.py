@@ -16,6 +16,24 @@ def test_scripted_operator_solves_the_task(task: str, style: str) -> None:
     assert episode.sim_time_s < TASKS[task]().time_limit_s
 
 
+def test_a_scripted_episode_is_not_reset_by_a_pause_of_its_caller() -> None:
+    """A benchmark starved of the CPU for longer than the twin's scene-reset gap (0.3 s) still runs one episode:
+    a loaded machine must not turn into failed experts."""
+    import time
+
+    episodes, steps = [], []
+
+    def pause_once(twin) -> None:
+        steps.append(twin.time_s)
+        if len(steps) == 150:  # 3 s in, past the twin's shortest episode before a reset
+            time.sleep(0.5)
+        episodes.append(twin.episode_index)
+
+    episode = run_scripted_episode("peg_insertion", "bilateral", seed=11, on_step=pause_once)
+    assert len(steps) > 150 and set(episodes) == {episodes[0]}
+    assert episode.success
+
+
 def test_unknown_style_lists_the_available_ones() -> None:
     with pytest.raises(ValueError, match="bilateral"):
         run_scripted_episode("peg_insertion", "telepathy", seed=0)

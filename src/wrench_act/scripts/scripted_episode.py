@@ -1,11 +1,14 @@
 """Run one scripted demonstration on the twin through the public robot and teleoperator classes."""
 
+import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
+from wrench_act.sim.config_twin import TwinPhysics
 from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce, disturbed_action
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
@@ -42,6 +45,8 @@ def run_scripted_episode(
             camera_height=16,
             camera_width=16,
             twin_id=twin_id,
+            # Lockstep, and a caller that pauses (a loaded machine) is never read as the next episode's start.
+            twin_physics=dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf),
         )
     )
     if style == "bilateral":
