@@ -43,6 +43,7 @@ def test_a_generated_dataset_carries_a_card_saying_what_it_holds_and_how_it_was_
     assert "scripted, `PegInsertionOperator`" in card
     assert "| `clearance_m` |" in card and "| `lateral_tolerance_m` | 0.002 |" in card
     assert re.search(r"\| cameras \| top 16 x 24, side 16 x 24, wrist 16 x 24 \|", card)
+    assert "| disturbance |" not in card  # demonstrations without a push say nothing of one
     assert re.search(r"\| episodes \| 1 \(the operator succeeded in 1 of \d+ attempts\) \|", card)
     assert "`wrench.fx`, `wrench.fy`, `wrench.fz`, `wrench.tx`, `wrench.ty`, `wrench.tz`, `gripper.pos`" in card
     assert "Wrench-ACT: Enhancing Robot Policies for Contact Rich Behavior" in card  # the paper and its citation

@@ -103,5 +103,8 @@ def test_a_disturbed_demonstration_records_the_operators_command_while_the_follo
     expected = _forces(DemoDisturbance(3.0), cfg.seed, len(recorded))
     assert difference[:, :3] == pytest.approx(expected, abs=1e-4)  # exactly the episode's own push
 
+    card = (cfg.root / "README.md").read_text()  # the hub card says the labels are not what was executed
+    assert "| disturbance | a random push on the follower" in card and "standard deviation 3 N" in card
+
     with pytest.raises(InputError, match="disturbance_force_n"):  # a resume must not mix two disturbances
         generate(dataclasses.replace(cfg, num_episodes=2, disturbance_force_n=1.0))

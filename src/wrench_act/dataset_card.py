@@ -108,6 +108,16 @@ def card_fields(root: Path) -> CardFields:
         ("cameras", ", ".join(f"{name} {shape[0]} x {shape[1]}" for name, shape in cameras.items())),
         ("time limit", f"{task.time_limit_s:g} s per episode"),
     ]
+    if generation.get("disturbance_force_n", 0.0) > 0.0:
+        summary.append(
+            (
+                "disturbance",
+                f"a random push on the follower while demonstrating (Ornstein-Uhlenbeck, base frame, per-axis "
+                f"standard deviation {generation['disturbance_force_n']:g} N, correlation time "
+                f"{generation['disturbance_time_constant_s']:g} s; on a pose action the target offset push / Kp). "
+                "The actions are the operator's commands; the follower executed them with the push added",
+            )
+        )
     sections = [
         f"Demonstrations of *{task.name}* on the wrench-act MuJoCo twin of the Wrench-ACT setup (two UR5e arms, "
         "force mode at 500 Hz), recorded with the `ur5e_follower` robot of the wrench-act LeRobot plugin.",
