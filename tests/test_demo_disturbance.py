@@ -43,6 +43,11 @@ def test_a_wrench_action_gets_the_push_on_its_force_and_nothing_else() -> None:
     assert [out[n] - action[n] for n in WRENCH_ACTION_NAMES] == pytest.approx([4.0, -5.0, 6.0, 0, 0, 0, 0])
 
 
+def test_no_disturbance_leaves_the_command_as_the_operator_gave_it() -> None:
+    action = dict(zip(WRENCH_ACTION_NAMES, [1.0, -2.0, 3.0, 0.1, 0.2, 0.3, 0.5], strict=True))
+    assert DisturbanceForce(DemoDisturbance(), 0, PERIOD_S).disturb(action, ImpedanceGains()) == action
+
+
 def test_a_pose_target_moves_by_the_offset_the_impedance_law_turns_into_the_same_force() -> None:
     gains = ImpedanceGains(kp_linear_n_m=(400.0, 500.0, 800.0))
     pose = np.array([0.4, -0.1, 0.3, 3.1, 0.1, -0.2])  # where the TCP is (m, rotation vector rad)

@@ -9,7 +9,6 @@ command with more episodes and it continues where it stopped (attempt k always u
 import dataclasses
 import json
 import logging
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,8 +29,8 @@ from wrench_act.scripts.cli_args import (
     parse_config,
     positive,
 )
-from wrench_act.sim.config_twin import TwinPhysics
-from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce, disturbed_action
+from wrench_act.sim.config_twin import self_reset_physics
+from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce
 from wrench_act.sim.operators import OPERATORS, VR_OPERATORS
 from wrench_act.sim.tasks import make_task
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
@@ -195,8 +194,9 @@ def _run_episode(
     max_steps = round(twin.task.time_limit_s * cfg.fps)
     oracle_names = twin.task.oracle_state_names()
     hold_steps = round(cfg.hold_after_success_s * cfg.fps)
-    disturbance = DemoDisturbance(cfg.disturbance_force_n, cfg.disturbance_time_constant_s)
-    push = DisturbanceForce(disturbance, seed, 1.0 / cfg.fps) if disturbance.active else None
+    push = DisturbanceForce(
+        DemoDisturbance(cfg.disturbance_force_n, cfg.disturbance_time_constant_s), seed, 1 / cfg.fps
+    )
     success_step = None
     for step in range(max_steps):
         interrupt.raise_if_requested()
@@ -206,10 +206,7 @@ def _run_episode(
         if cfg.oracle_state:  # by value name, as build_dataset_frame gathers observation.environment_state
             obs |= dict(zip(oracle_names, objects.tolist(), strict=True))
         action = teleop.get_action()  # the operator's command: the recorded action
-        if push is None:
-            robot.send_action(action)
-        else:
-            robot.send_action(disturbed_action(action, push.step(), robot.config.impedance))
+        robot.send_action(push.disturb(action, robot.config.impedance))
         frame = {
             **build_dataset_frame(dataset.features, obs, prefix="observation"),
             **build_dataset_frame(dataset.features, action, prefix="action"),
@@ -236,7 +233,7 @@ def generate(cfg: GenerateConfig) -> Path:
 
     twin_id = f"generate-{time.monotonic_ns()}"
     # Lockstep has no pauses to read as a scene reset; episodes are reset explicitly.
-    physics = dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf)
+    physics = self_reset_physics()
     if cfg.style not in STYLES:
         raise ValueError(f"unknown demonstration style {cfg.style!r}; available: {list(STYLES)}")
     robot = UR5eFollower(

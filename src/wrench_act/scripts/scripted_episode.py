@@ -1,15 +1,13 @@
 """Run one scripted demonstration on the twin through the public robot and teleoperator classes."""
 
-import dataclasses
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
-from wrench_act.sim.config_twin import TwinPhysics
-from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce, disturbed_action
+from wrench_act.sim.config_twin import self_reset_physics
+from wrench_act.sim.demo_disturbance import DemoDisturbance, DisturbanceForce
 from wrench_act.sim.twin import Ur5eTwin
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 from wrench_act.teleop.ur5e_vr_pose import UR5eVRPose, UR5eVRPoseConfig
@@ -45,8 +43,7 @@ def run_scripted_episode(
             camera_height=16,
             camera_width=16,
             twin_id=twin_id,
-            # Lockstep, and a caller that pauses (a loaded machine) is never read as the next episode's start.
-            twin_physics=dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf),
+            twin_physics=self_reset_physics(),
         )
     )
     if style == "bilateral":
@@ -60,12 +57,12 @@ def run_scripted_episode(
     forces, success = [], False
     try:
         period_s = robot.config.twin_physics.control_period_s
-        push = DisturbanceForce(disturbance, seed, period_s) if disturbance.active else None
+        push = DisturbanceForce(disturbance, seed, period_s)
         for _ in range(round(twin.task.time_limit_s / period_s)):
             obs = robot.get_observation()
             forces.append(float(np.linalg.norm([obs["ft.fx"], obs["ft.fy"], obs["ft.fz"]])))
             action = teleop.get_action()
-            robot.send_action(action if push is None else disturbed_action(action, push.step(), robot.config.impedance))
+            robot.send_action(push.disturb(action, robot.config.impedance))
             if on_step is not None:
                 on_step(twin)
             if twin.is_success():

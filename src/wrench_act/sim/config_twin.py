@@ -1,3 +1,6 @@
+import dataclasses
+import math
+
 """Data-only configuration of the MuJoCo twin."""
 
 from dataclasses import dataclass, field
@@ -72,3 +75,9 @@ class TwinConfig:
     def __post_init__(self) -> None:
         if self.image_height < 16 or self.image_width < 16:
             raise ValueError(f"camera images must be at least 16x16 pixels, got {self.image_height}x{self.image_width}")
+
+
+def self_reset_physics() -> TwinPhysics:
+    """The default physics for a caller that starts every episode itself (a generator, a benchmark): no pause of
+    the caller, however long on a loaded machine, is read as the next episode's start."""
+    return dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf)

@@ -35,10 +35,6 @@ class DemoDisturbance:
         if not (np.isfinite(self.time_constant_s) and self.time_constant_s > 0.0):
             raise ValueError(f"disturbance time_constant_s must be finite and > 0 s, got {self.time_constant_s}")
 
-    @property
-    def active(self) -> bool:
-        return self.force_std_n > 0.0
-
 
 class DisturbanceForce:
     """One episode's disturbance force, stepped once per control period; reproducible from the scene seed."""
@@ -49,6 +45,11 @@ class DisturbanceForce:
         self._rng = np.random.default_rng([seed, _SEED_SALT])
         # Stationary from the first step: the episode starts with a push of the process's own size.
         self.force_n = self._std_n * self._rng.standard_normal(3)
+
+    def disturb(self, action: dict[str, float], impedance: ImpedanceGains) -> dict[str, float]:
+        """`action` as the follower executes it this period: with the next push added (`disturbed_action`), or
+        unchanged when the disturbance is off."""
+        return action if self._std_n == 0.0 else disturbed_action(action, self.step(), impedance)
 
     def step(self) -> np.ndarray:
         """The next force (3,) in N, base frame; its stationary standard deviation is `force_std_n` per axis."""
