@@ -127,7 +127,8 @@ class _PickPlacePhases(abc.ABC):
             return np.array([*over_part[:2], height]), 0.0, "spring"
         if self.phase == "descend":
             target = np.array([*(top[:2] + self._part_aim), top[2] - PALM_ABOVE_TCP_M])
-            if contact and tcp[2] < target[2] + 0.005:
+            # Close once resting on the part top: the touch a policy that comes down slowly also reaches.
+            if contact and slow and tcp[2] < target[2] + 0.005:
                 self.phase = "grasp"
             return target, 0.0, "touch"
         if self.phase == "grasp":
