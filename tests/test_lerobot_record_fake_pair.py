@@ -20,6 +20,7 @@ VR_PAGE_HOST, VR_PAGE_PORT = "127.0.0.43", 4443
 HEIGHT, WIDTH, FPS, EPISODE_S = 48, 64, 50, 4
 RECORDING_ATTEMPTS = 3
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "record_fake_pair.json"
+CALIBRATE_CONFIG = CONFIG.with_name("calibrate_fake_follower.json")
 
 
 def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
@@ -29,6 +30,7 @@ def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
     robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
     for camera in robot["cameras"].values():
         camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
+    robot.update(calibration_dir=str(tmp / "follower_calibration"))
     teleop.update(leader_ip=LEADER, follower_ip=FOLLOWER, calibration_dir=str(tmp / "leader_calibration"))
     # Both fakes, the recorder, its encoder and the test share 2 cores here: dead-man limits of 0.5 s keep a
     # scheduling stall from ending a recording (the faults themselves are pinned in test_ur_rtde_*.py).
@@ -48,11 +50,27 @@ def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
     return path
 
 
+def _check_followers_payload(tmp: Path) -> None:
+    """The bring-up step lerobot-record requires of a real follower: the stock lerobot-calibrate with the shipped
+    payload-check config saves the check where the recording looks for it."""
+    proc = run_cli(
+        "lerobot-calibrate",
+        f"--config_path={CALIBRATE_CONFIG}",
+        f"--robot.robot_ip={FOLLOWER}",
+        f"--robot.calibration_dir={tmp / 'follower_calibration'}",
+        "--robot.ur_rtde.max_cycle_gap_s=0.5",
+        "--robot.ur_rtde.controller_watchdog_hz=2.0",
+        timeout_s=180,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:]
+
+
 @pytest.fixture(scope="module")
 def pair(tmp_path_factory: pytest.TempPathFactory):
     tmp = tmp_path_factory.mktemp("fake_pair")
     with fake_ur(FOLLOWER, tmp / "follower.log", "--camera-height", str(HEIGHT), "--camera-width", str(WIDTH)):
         with fake_ur(LEADER, tmp / "leader.log", "--role", "leader", "--follower-host", FOLLOWER):
+            _check_followers_payload(tmp)
             yield tmp
 
 
@@ -163,6 +181,7 @@ def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Pa
     config = json.loads((CONFIG.parent / "record_fake_vr.json").read_text())
     robot, teleop, dataset = config["robot"], config["teleop"], config["dataset"]
     robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
+    robot.update(calibration_dir=str(pair / "follower_calibration"))  # the pair's payload check, same arm and tool
     for camera in robot["cameras"].values():
         camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
     robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}

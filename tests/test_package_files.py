@@ -55,3 +55,34 @@ def test_shipped_record_configs_parse_as_lerobot_record_configs(name: str, teleo
     assert type(config.teleop).__name__ == teleop_type
     if teleop_type == "UR5eVRPoseConfig":
         assert config.robot.action_space == "pose" and config.teleop.follower_ip == config.robot.robot_ip
+
+
+@pytest.mark.parametrize(
+    "calibrate, records",
+    [
+        ("calibrate_fake_follower.json", ("record_fake_pair.json", "record_fake_vr.json")),
+        ("calibrate_real_follower.json", ("record_real_pair.json", "record_real_vr.json")),
+    ],
+)
+def test_shipped_payload_check_configs_check_the_payload_their_recordings_require(
+    calibrate: str, records: tuple[str, ...]
+) -> None:
+    """`lerobot-calibrate --config_path=<shipped file>` parses, and checks the arm, payload and id that the
+    recordings on the same arm use: a check it saves is the one their `lerobot-record` looks for."""
+    import draccus
+    from lerobot.scripts.lerobot_calibrate import CalibrateConfig
+    from lerobot.scripts.lerobot_record import RecordConfig
+
+    import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
+    from wrench_act.robots.ur5e_follower import UR5eFollower
+
+    check = draccus.parse(config_class=CalibrateConfig, config_path=str(packaged_config(calibrate)), args=[]).robot
+    assert check.backend == "ur_rtde" and check.bring_up_without_cameras
+    for name in records:
+        robot = draccus.parse(config_class=RecordConfig, config_path=str(packaged_config(name)), args=[]).robot
+        assert (robot.robot_ip, robot.id, robot.calibration_dir) == (check.robot_ip, check.id, check.calibration_dir)
+        assert (robot.ur_rtde.payload_mass_kg, tuple(robot.ur_rtde.payload_cog_m)) == (
+            check.ur_rtde.payload_mass_kg,
+            tuple(check.ur_rtde.payload_cog_m),
+        ), name
+        assert UR5eFollower(robot).calibration_fpath == UR5eFollower(check).calibration_fpath

@@ -12,6 +12,7 @@ import pytest
 from lerobot.utils.errors import DeviceAlreadyConnectedError, DeviceNotConnectedError
 
 from wrench_act.errors import InvalidWrenchError, TwinNotFoundError
+from wrench_act.package_files import packaged_config
 from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.teleop.ur5e_bilateral_leader import UR5eBilateralLeader, UR5eBilateralLeaderConfig
 
@@ -310,6 +311,33 @@ def test_only_a_recording_refuses_a_real_follower_brought_up_without_cameras(tmp
     refusal = [line for line in record.stdout.splitlines() if line.startswith("ValueError: lerobot-record with")]
     assert record.returncode != 0 and len(refusal) == 1, record.stdout[-3000:]
     assert "['top', 'side', 'wrist']" in refusal[0] and "--robot.cameras" in refusal[0]
+    assert not root.exists()
+
+
+def test_a_recording_on_a_real_follower_without_a_saved_payload_check_is_refused_before_anything_connects(
+    tmp_path,
+) -> None:
+    """The shipped fake-pair recording with an empty calibration folder: lerobot-record stops in one line naming
+    lerobot-calibrate, before it connects an arm (none answers on 127.0.0.9) or creates a dataset, since a wrong
+    payload would make every recorded wrench drift with the tool's orientation."""
+    from tests.cli import run_cli
+
+    root = tmp_path / "dataset"
+    record = run_cli(
+        "lerobot-record",
+        f"--config_path={packaged_config('record_fake_pair.json')}",
+        "--robot.robot_ip=127.0.0.9",
+        f"--robot.calibration_dir={tmp_path / 'no_checks'}",
+        "--teleop.leader_ip=127.0.0.9",
+        "--teleop.follower_ip=127.0.0.9",
+        f"--dataset.root={root}",
+        timeout_s=120,
+    )
+    refusal = [line for line in record.stdout.splitlines() if line.startswith("wrench_act.errors.PayloadNotChecked")]
+    assert record.returncode != 0 and len(refusal) == 1, record.stdout[-3000:]
+    assert "lerobot-calibrate --robot.type=ur5e_follower --robot.backend=ur_rtde" in refusal[0], refusal[0]
+    assert "payload_mass_kg=1.05" in refusal[0], refusal[0]
+    assert "ArmConnectionLostError" not in record.stdout  # refused before any connection was tried
     assert not root.exists()
 
 

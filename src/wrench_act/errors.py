@@ -21,6 +21,11 @@ class PayloadMismatchError(SafetyFaultError):
     tell because the tool was touched; force mode was not started."""
 
 
+class PayloadNotCheckedError(WrenchActError, RuntimeError):
+    """`lerobot-record` was started on a real follower whose configured payload has no passed payload check saved;
+    nothing was connected and no dataset was created."""
+
+
 class ZeroingRefusedError(WrenchActError, RuntimeError):
     """An F/T sensor zeroing was refused because the tool moved or read a load; the old zero is kept and the
     arm runs on, holding zero wrench."""

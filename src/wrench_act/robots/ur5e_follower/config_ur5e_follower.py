@@ -51,7 +51,7 @@ class UR5eFollowerConfig(FollowerSettings, UrRtdeFollowerSettings, RobotConfig):
 
     def _check_cameras(self) -> None:
         if self.bring_up_without_cameras and not self.cameras:
-            if _is_lerobot_record():
+            if is_lerobot_record():
                 raise ValueError(
                     "lerobot-record with --robot.bring_up_without_cameras=true would record a dataset without the "
                     f"cameras {list(CAMERA_NAMES)} that the policies need: give --robot.cameras to record, or use "
@@ -73,7 +73,7 @@ class UR5eFollowerConfig(FollowerSettings, UrRtdeFollowerSettings, RobotConfig):
                 )
 
 
-def _is_lerobot_record() -> bool:
+def is_lerobot_record() -> bool:
     """Whether this process is LeRobot's recorder (`lerobot-record`, or `python -m lerobot.scripts.lerobot_record`)."""
     spec = getattr(sys.modules.get("__main__"), "__spec__", None)
     return Path(sys.argv[0]).name == "lerobot-record" or getattr(spec, "name", None) == "lerobot.scripts.lerobot_record"

@@ -23,10 +23,10 @@ from wrench_act.arm.interface import (
     RezeroableForceSensor,
 )
 from wrench_act.backends import make_follower_backend
-from wrench_act.errors import InvalidWrenchError
+from wrench_act.errors import InvalidWrenchError, PayloadNotCheckedError
 from wrench_act.features import GRIPPER_NAME, action_features, action_names, camera_features, state_features
 from wrench_act.observation import state_dict
-from wrench_act.robots.ur5e_follower.config_ur5e_follower import UR5eFollowerConfig
+from wrench_act.robots.ur5e_follower.config_ur5e_follower import UR5eFollowerConfig, is_lerobot_record
 
 logger = logging.getLogger(__name__)
 
@@ -43,6 +43,8 @@ class UR5eFollower(Robot):
         self.config = config
         self.arm: FollowerArm | None = None
         self.cameras: dict[str, Any] = {}
+        if config.backend == "ur_rtde" and is_lerobot_record() and not self.is_calibrated:
+            raise PayloadNotCheckedError(self._unchecked_payload_message("lerobot-record refuses to record"))
 
     @cached_property
     def observation_features(self) -> dict[str, type | tuple]:
@@ -82,18 +84,18 @@ class UR5eFollower(Robot):
             self._close()
             raise
         if not self.is_calibrated:
-            logger.warning(
-                "%s: no passed payload check is saved for payload_mass_kg=%s, payload_cog_m=%s; a wrong payload makes "
-                "force mode drift as the tool turns. Check it once with lerobot-calibrate --robot.type=%s "
-                "--robot.backend=%s --robot.id=%s ... (the tool tilts about its TCP; keep clear)",
-                self,
-                c.ur_rtde.payload_mass_kg,
-                c.ur_rtde.payload_cog_m,
-                self.name,
-                c.backend,
-                self.id,
-            )
+            logger.warning(self._unchecked_payload_message("connected anyway"))
         logger.info("%s connected (backend=%s, task=%s)", self, c.backend, c.task)
+
+    def _unchecked_payload_message(self, consequence: str) -> str:
+        c = self.config
+        return (
+            f"{self}: no passed payload check is saved at {self.calibration_fpath} for payload_mass_kg="
+            f"{c.ur_rtde.payload_mass_kg}, payload_cog_m={c.ur_rtde.payload_cog_m} ({consequence}); a wrong payload "
+            f"makes force mode drift as the tool turns. Check it once, tool in free space: lerobot-calibrate "
+            f"--robot.type={self.name} --robot.backend={c.backend} --robot.id={self.id} ... (the tool tilts about "
+            "its TCP; keep clear)"
+        )
 
     def calibrate(self) -> None:
         """The payload check, where the backend has one (a real arm; the twin's compensation is exact): force mode
