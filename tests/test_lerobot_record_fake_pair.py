@@ -27,10 +27,11 @@ def _config(tmp: Path, repo_id: str, num_episodes: int) -> Path:
     """The shipped fake-pair config, pointed at this test's loopback addresses and image size."""
     config = json.loads(CONFIG.read_text())
     robot, teleop, dataset = config["robot"], config["teleop"], config["dataset"]
-    robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
+    robot.update(
+        robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH, calibration_dir=str(tmp / "follower_calibration")
+    )
     for camera in robot["cameras"].values():
         camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
-    robot.update(calibration_dir=str(tmp / "follower_calibration"))
     teleop.update(leader_ip=LEADER, follower_ip=FOLLOWER, calibration_dir=str(tmp / "leader_calibration"))
     # Both fakes, the recorder, its encoder and the test share 2 cores here: dead-man limits of 0.5 s keep a
     # scheduling stall from ending a recording (the faults themselves are pinned in test_ur_rtde_*.py).
@@ -180,8 +181,10 @@ def test_webxr_page_records_pose_demonstrations_through_the_real_driver(pair: Pa
 
     config = json.loads((CONFIG.parent / "record_fake_vr.json").read_text())
     robot, teleop, dataset = config["robot"], config["teleop"], config["dataset"]
-    robot.update(robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH)
-    robot.update(calibration_dir=str(pair / "follower_calibration"))  # the pair's payload check, same arm and tool
+    # The pair's payload check: the same arm and tool.
+    robot.update(
+        robot_ip=FOLLOWER, camera_height=HEIGHT, camera_width=WIDTH, calibration_dir=str(pair / "follower_calibration")
+    )
     for camera in robot["cameras"].values():
         camera.update(host=FOLLOWER, width=WIDTH, height=HEIGHT, fps=FPS)
     robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}

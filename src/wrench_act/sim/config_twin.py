@@ -1,9 +1,7 @@
-import dataclasses
-import math
-
 """Data-only configuration of the MuJoCo twin."""
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 
 from wrench_act.arm.interface import ForceModeSettings
 from wrench_act.choices import TwinClock
@@ -80,4 +78,4 @@ class TwinConfig:
 def self_reset_physics() -> TwinPhysics:
     """The default physics for a caller that starts every episode itself (a generator, a benchmark): no pause of
     the caller, however long on a loaded machine, is read as the next episode's start."""
-    return dataclasses.replace(TwinPhysics(), scene_reset_gap_s=math.inf)
+    return replace(TwinPhysics(), scene_reset_gap_s=math.inf)
