@@ -65,15 +65,16 @@ def assert_rollout_dataset(root: Path, episodes: int, frames: int) -> None:
 
 def test_rollout_on_the_twin_records_a_dataset_of_the_policy_s_actions(checkpoint: Path, tmp_path: Path) -> None:
     timing = tmp_path / "timing.json"
-    proc = run_cli("wrench-act-rollout", *rollout_args(checkpoint, tmp_path / "rollout", timing, 2, 1.0),
+    # 2 s episodes: on a loaded 2-core VM one inference of the niced policy process takes up to about 0.8 s.
+    proc = run_cli("wrench-act-rollout", *rollout_args(checkpoint, tmp_path / "rollout", timing, 2, 2.0),
                    "--inference.mode=async")
     assert proc.returncode == 0, proc.stdout[-4000:]
     assert "Traceback" not in proc.stdout
 
     episodes = json.loads(timing.read_text())["episodes"]
     assert len(episodes) == 2, episodes
-    # 1 s at 50 Hz: 50 periods, each served (one frame) or counted missed (an overloaded 2-core VM skips some).
-    assert all(e["steps"] + e["deadline_misses"] >= 50 and e["steps"] >= 25 for e in episodes), episodes
+    # 2 s at 50 Hz: 100 periods, each served (one frame) or counted missed (an overloaded 2-core VM skips some).
+    assert all(e["steps"] + e["deadline_misses"] >= 100 and e["steps"] >= 50 for e in episodes), episodes
     assert all(e["reinference_hz"] > 0.0 for e in episodes), episodes
     assert_rollout_dataset(tmp_path / "rollout", episodes=2, frames=sum(e["steps"] for e in episodes))
 
