@@ -13,6 +13,7 @@ from wrench_act.sim.operators.base import OperatorInput
 from wrench_act.sim.operators.pick_and_place import (
     FanInsertionOperator,
     FuseClippingOperator,
+    PALM_ABOVE_TCP_M,
     FuseClippingVROperator,
     PickPlaceParams,
 )
@@ -147,6 +148,45 @@ def test_the_open_fingers_travel_at_the_carry_height_and_come_down_only_over_the
     assert np.all(np.diff(heights_m) >= 0.0)
     assert np.max(np.diff(heights_m)) <= p.funnel_slope * 0.0005 + 1e-9  # no step anywhere
     assert heights_m[-1] == pytest.approx(p.carry_height_m - top[2])
+
+
+def _over_part(operator, goal, offset_m: np.ndarray, velocity_m_s: np.ndarray, phase: str, fz_n: float = 0.0) -> str:
+    """The phase `operator` goes to from `phase` with its tcp at `offset_m` from where `phase` aims it (m, base
+    frame), moving at `velocity_m_s`, feeling `fz_n` on the F/T sensor's z (N)."""
+    operator.reset()
+    operator.params.aim_noise_m = 0.0
+    operator.phase = phase
+    top = goal["part_top"]
+    aimed = top + (np.array([0.0, 0.0, operator.params.approach_clearance_m]) if phase == "approach"
+                   else np.array([0.0, 0.0, -PALM_ABOVE_TCP_M]))  # fmt: skip
+    obs = _input(goal, fz_felt_n=fz_n)
+    obs.tcp_pose = obs.tcp_pose.copy()
+    obs.tcp_pose[:3] = aimed + offset_m
+    obs.tcp_twist = np.array([*velocity_m_s, 0.0, 0.0, 0.0])
+    operator.plan(obs)
+    return operator.phase
+
+
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_the_fingers_close_only_once_the_palm_rests_on_the_part(goal, style: str) -> None:
+    """The palm on the part top, pressing 8 N: still coming down at 20 mm/s (the descent's impact), the fingers stay
+    open; at rest (5 mm/s) they close. The same in both styles: touching, the part holds either follower."""
+    operator = (make_operator if style == "bilateral" else make_vr_operator)("fan_insertion", seed=0)
+    on_top = np.zeros(3)
+    assert _over_part(operator, goal, on_top, np.array([0.0, 0.0, -0.02]), "descend", fz_n=-8.0) == "descend"
+    assert _over_part(operator, goal, on_top, np.array([0.0, 0.0, -0.005]), "descend", fz_n=-8.0) == "grasp"
+    assert _over_part(operator, goal, on_top, np.array([0.0, 0.0, -0.005]), "descend", fz_n=0.0) == "descend"
+
+
+def test_the_vr_person_comes_down_from_the_hover_a_push_leaves_on_the_soft_follower(goal) -> None:
+    """Over the part, 3 mm off the hover point and drifting at 20 mm/s, as a 2 N push leaves the 500 N/m pose
+    follower: the VR person starts down; the bilateral person, whose 1000 N/m hand holds the follower twice as
+    tightly, waits to be within 2 mm and 10 mm/s."""
+    off, drift = np.array([0.003, 0.0, 0.0]), np.array([0.0, 0.02, 0.0])
+    assert _over_part(make_vr_operator("fan_insertion", seed=0), goal, off, drift, "approach") == "descend"
+    assert _over_part(make_operator("fan_insertion", seed=0), goal, off, drift, "approach") == "approach"
+    steady = np.array([0.001, 0.0, 0.0]), np.array([0.0, 0.005, 0.0])
+    assert _over_part(make_operator("fan_insertion", seed=0), goal, *steady, "approach") == "descend"
 
 
 @pytest.mark.parametrize("task", ["fuse_clipping", "fan_insertion"])

@@ -39,11 +39,14 @@ class PickPlaceParams:
 
     carry_height_m: float = 0.13  # tcp height while carrying
     approach_clearance_m: float = 0.02  # the fingertips above the part top when the fingers are over it
-    # Steady over the part (to come down on it) and on it (to close): the tcp within `hover_tolerance_m` of the
-    # point over the part, moving below `steady_speed_m_s`. A VR person holds a softer follower (the impedance
-    # law's 500 N/m against the hand's 1000 N/m), which a push moves twice as far and as fast.
+    # Hovering over the part, to come down on it: the tcp within `hover_tolerance_m` of the point over the part,
+    # moving below `hover_speed_m_s`. A VR person holds a softer follower (the impedance law's 500 N/m against the
+    # hand's 1000 N/m), which a push moves twice as far and as fast.
     hover_tolerance_m: float = 0.002
-    steady_speed_m_s: float = 0.01
+    hover_speed_m_s: float = 0.01
+    # At rest on a surface (the part's top, to close on it; the seat, to ease the press): the tcp below this speed.
+    # Touching, the follower is held by the contact in both styles.
+    rest_speed_m_s: float = 0.01
     # The funnel: the part's bottom is aimed `funnel_slope` m above the entry per m of horizontal distance to the aim
     # beyond `funnel_flat_m`; within it, into the entry to touch it, the touch fading out over `funnel_touch_ramp_m`.
     # The approach to the part follows the same slope, the fingertips above the part top.
@@ -118,14 +121,15 @@ class _PickPlacePhases(abc.ABC):
             self._part_aim = self.rng.normal(0.0, p.aim_noise_m, size=2)
             self._place_aim = self.rng.normal(0.0, p.aim_noise_m, size=2)
         tcp = obs.tcp_pose[:3]
-        slow = np.linalg.norm(obs.tcp_twist[:3]) < p.steady_speed_m_s
+        speed = float(np.linalg.norm(obs.tcp_twist[:3]))
+        slow = speed < p.rest_speed_m_s
         contact = obs.tcp_wrench[2] < -2.0
         top, bottom = g["part_top"], g["part_bottom"]
         hand_offset = tcp - bottom  # the part's bottom as held in the hand
         if self.phase == "approach":
             # Fingertips clear of the part top before the open fingers come down around it.
             over_part = np.array([*(top[:2] + self._part_aim), top[2] + p.approach_clearance_m])
-            if np.linalg.norm(over_part - tcp) < p.hover_tolerance_m and slow:
+            if np.linalg.norm(over_part - tcp) < p.hover_tolerance_m and speed < p.hover_speed_m_s:
                 self.phase = "descend"
             beyond = max(float(np.linalg.norm(over_part[:2] - tcp[:2])) - p.funnel_flat_m, 0.0)
             height = min(over_part[2] + p.funnel_slope * beyond, max(p.carry_height_m, over_part[2]))
@@ -264,7 +268,7 @@ class FuseClippingOperator(_BilateralPickPlace):
 
 def _vr_steadiness(params: PickPlaceParams) -> PickPlaceParams:
     # The soft follower under a push moves twice as far as the hand and faster (docs/learning_every_task.md).
-    return replace(params, hover_tolerance_m=0.004, steady_speed_m_s=0.03)
+    return replace(params, hover_tolerance_m=0.004, hover_speed_m_s=0.03)
 
 
 class FuseClippingVROperator(_VRPickPlace):
