@@ -11,9 +11,9 @@ from wrench_act.robots.ur5e_follower import UR5eFollower, UR5eFollowerConfig
 from wrench_act.sim.operators import make_operator, make_vr_operator
 from wrench_act.sim.operators.base import OperatorInput
 from wrench_act.sim.operators.pick_and_place import (
+    PALM_ABOVE_TCP_M,
     FanInsertionOperator,
     FuseClippingOperator,
-    PALM_ABOVE_TCP_M,
     FuseClippingVROperator,
     PickPlaceParams,
 )
