@@ -102,10 +102,17 @@ def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoi
         camera.update(host=FAKE_HOST, width=WIDTH, height=HEIGHT)
     # The fake, the rollout, its policy process and the encoder share 2 cores: loose dead-man limits.
     robot["ur_rtde"] = {"max_cycle_gap_s": 0.5, "max_stream_age_s": 0.5, "controller_watchdog_hz": 2.0, **TEST_DRIVER}
+    robot["calibration_dir"] = str(tmp_path / "follower_calibration")
     config_path = tmp_path / "rollout_fake.json"
     config_path.write_text(json.dumps({"robot": robot}))
     with fake_ur(FAKE_HOST, tmp_path / "fake_ur.log", "--camera-width", str(WIDTH)):
-        args = [a for a in rollout_args(checkpoint, tmp_path / "rollout", tmp_path / "timing.json", 2, 1.0)
+        check = run_cli(  # the bring-up step the rollout requires of a real follower: the payload check
+            "lerobot-calibrate", f"--config_path={CONFIGS / 'calibrate_fake_follower.json'}",
+            f"--robot.robot_ip={FAKE_HOST}", f"--robot.calibration_dir={robot['calibration_dir']}",
+            "--robot.ur_rtde.max_cycle_gap_s=0.5", "--robot.ur_rtde.controller_watchdog_hz=2.0", timeout_s=180,
+        )  # fmt: skip
+        assert check.returncode == 0, check.stdout[-3000:]
+        args = [a for a in rollout_args(checkpoint, tmp_path / "rollout", tmp_path / "timing.json", 2, 2.0)
                 if not a.startswith(("--robot.type", "--robot.camera"))]
         proc = run_cli(
             "wrench-act-rollout", f"--config_path={config_path}", *args, "--inference.mode=async",
@@ -119,6 +126,26 @@ def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoi
     assert status["motion"] != "force", f"force mode outlived the rollout: {status}"
     # Zeroed on connect, and again after the reset phase, the arm released to zero wrench and come to rest.
     assert status["ft_zeroings"] == "2", proc.stdout[-4000:]
+
+
+def test_a_rollout_on_a_real_follower_without_a_saved_payload_check_is_refused_before_anything_connects(
+    checkpoint: Path, tmp_path: Path
+) -> None:
+    """Nobody holds the arm in a rollout, so a wrong payload would move it as the tool turns: with an empty
+    calibration folder the command stops in one line naming lerobot-calibrate, before it loads the policy, connects
+    an arm (none answers on 127.0.0.9) or creates a dataset."""
+    robot = json.loads((CONFIGS / "record_fake_pair.json").read_text())["robot"]
+    robot.update(robot_ip="127.0.0.9", calibration_dir=str(tmp_path / "no_checks"))
+    config_path = tmp_path / "rollout_real.json"
+    config_path.write_text(json.dumps({"robot": robot}))
+    root = tmp_path / "rollout"
+    args = [a for a in rollout_args(checkpoint, root, tmp_path / "timing.json", 1, 1.0) if not a.startswith("--robot.")]
+    proc = run_cli("wrench-act-rollout", f"--config_path={config_path}", *args, timeout_s=120)
+    errors = [line for line in proc.stdout.splitlines() if line.startswith("wrench-act-rollout: error:")]
+    assert proc.returncode == 2 and len(errors) == 1, proc.stdout[-3000:]
+    assert "lerobot-calibrate --robot.type=ur5e_follower --robot.backend=ur_rtde" in errors[0], errors[0]
+    assert "Traceback" not in proc.stdout and "policy ready" not in proc.stdout, proc.stdout[-3000:]
+    assert not root.exists()
 
 
 def test_ctrl_c_mid_episode_stops_force_mode_and_keeps_the_saved_episodes(checkpoint: Path, tmp_path: Path) -> None:

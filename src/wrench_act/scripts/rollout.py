@@ -32,7 +32,7 @@ from lerobot.configs.dataset import DatasetRecordConfig
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.robots import RobotConfig
 
-from wrench_act.errors import ZeroingRefusedError
+from wrench_act.errors import PayloadNotCheckedError, ZeroingRefusedError
 from wrench_act.interrupt import DeferredInterrupt
 from wrench_act.policies.wrench_act.inference_engine import InferenceEngine
 from wrench_act.rollout.schedule import InferenceSchedule
@@ -125,6 +125,8 @@ def rollout(cfg: RolloutConfig):
 
     # Policy first: a bad --policy.path fails before the robot moves.
     robot = make_robot_from_config(cfg.robot)
+    # Nobody holds the arm: a wrong payload would move it as the tool turns, and the policy would read the drift.
+    robot.require_payload_check("wrench-act-rollout refuses to run a policy on it")
     predictor_type = PolicyProcess if cfg.policy_process else PolicyChunks
     load_start_s = time.monotonic()
     predictor = predictor_type(
@@ -236,6 +238,11 @@ def main() -> None:
         # The rollout's own clean-up has run: force mode stopped, the saved episodes finalized (logged above).
         sys.stderr.write("wrench-act-rollout: interrupted; the episode in progress was dropped\n")
         raise SystemExit(INTERRUPTED) from None
+    except PayloadNotCheckedError as exc:  # a refusal before anything connects: the message says what to run
+        if os.environ.get(DEBUG_ENV) == "1":
+            raise
+        sys.stderr.write(f"wrench-act-rollout: error: {exc}\n")
+        raise SystemExit(USAGE_ERROR) from None
     except Exception as exc:
         if _PARSED["config"] or os.environ.get(DEBUG_ENV) == "1":
             raise

@@ -43,8 +43,8 @@ class UR5eFollower(Robot):
         self.config = config
         self.arm: FollowerArm | None = None
         self.cameras: dict[str, Any] = {}
-        if config.backend == "ur_rtde" and is_lerobot_record() and not self.is_calibrated:
-            raise PayloadNotCheckedError(self._unchecked_payload_message("lerobot-record refuses to record"))
+        if is_lerobot_record():
+            self.require_payload_check("lerobot-record refuses to record")
 
     @cached_property
     def observation_features(self) -> dict[str, type | tuple]:
@@ -70,6 +70,13 @@ class UR5eFollower(Robot):
             return False
         cog = settings.payload_cog_m if settings.payload_cog_m is not None else check.configured_cog_m
         return check.configured_mass_kg == settings.payload_mass_kg and tuple(check.configured_cog_m) == tuple(cog)
+
+    def require_payload_check(self, refusal: str) -> None:
+        """Raise `PayloadNotCheckedError`, with `refusal` (what the caller refuses to do), when the backend has a
+        payload to check (a real arm) and no passed check is saved for the configured payload; call it before
+        connecting. A wrong payload is a wrench that force mode adds to every command and that turns with the tool."""
+        if self.config.backend == "ur_rtde" and not self.is_calibrated:
+            raise PayloadNotCheckedError(self._unchecked_payload_message(refusal))
 
     def connect(self, calibrate: bool = True) -> None:
         if self.is_connected:
