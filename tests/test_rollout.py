@@ -112,20 +112,26 @@ def test_rollout_through_the_real_driver_against_the_fake_ur_controller(checkpoi
             "--robot.ur_rtde.max_cycle_gap_s=0.5", "--robot.ur_rtde.controller_watchdog_hz=2.0", timeout_s=180,
         )  # fmt: skip
         assert check.returncode == 0, check.stdout[-3000:]
+        zeroings_before = _fake_status()["ft_zeroings"]  # the check's own connection zeroed the sensor too
         args = [a for a in rollout_args(checkpoint, tmp_path / "rollout", tmp_path / "timing.json", 2, 2.0)
                 if not a.startswith(("--robot.type", "--robot.camera"))]
         proc = run_cli(
             "wrench-act-rollout", f"--config_path={config_path}", *args, "--inference.mode=async",
             "--dataset.reset_time_s=1.0",
         )  # fmt: skip
-        words = dashboard(FAKE_HOST, "fake status").split()[1:]
+        status = _fake_status()
     assert proc.returncode == 0, proc.stdout[-4000:]
     episodes = json.loads((tmp_path / "timing.json").read_text())["episodes"]
     assert_rollout_dataset(tmp_path / "rollout", episodes=2, frames=sum(e["steps"] for e in episodes))
-    status = dict(zip(words[::2], words[1::2], strict=False))
     assert status["motion"] != "force", f"force mode outlived the rollout: {status}"
     # Zeroed on connect, and again after the reset phase, the arm released to zero wrench and come to rest.
-    assert status["ft_zeroings"] == "2", proc.stdout[-4000:]
+    assert int(status["ft_zeroings"]) - int(zeroings_before) == 2, (zeroings_before, status, proc.stdout[-4000:])
+
+
+def _fake_status() -> dict[str, str]:
+    """The fake controller's `fake status` dashboard reply as name -> value."""
+    words = dashboard(FAKE_HOST, "fake status").split()[1:]
+    return dict(zip(words[::2], words[1::2], strict=False))
 
 
 def test_a_rollout_on_a_real_follower_without_a_saved_payload_check_is_refused_before_anything_connects(
