@@ -238,13 +238,10 @@ def main() -> None:
         # The rollout's own clean-up has run: force mode stopped, the saved episodes finalized (logged above).
         sys.stderr.write("wrench-act-rollout: interrupted; the episode in progress was dropped\n")
         raise SystemExit(INTERRUPTED) from None
-    except PayloadNotCheckedError as exc:  # a refusal before anything connects: the message says what to run
-        if os.environ.get(DEBUG_ENV) == "1":
-            raise
-        sys.stderr.write(f"wrench-act-rollout: error: {exc}\n")
-        raise SystemExit(USAGE_ERROR) from None
     except Exception as exc:
-        if _PARSED["config"] or os.environ.get(DEBUG_ENV) == "1":
+        # Bad input (draccus's parse, or a refusal before anything connects) is one line; a failure after it raises.
+        bad_input = not _PARSED["config"] or isinstance(exc, PayloadNotCheckedError)
+        if not bad_input or os.environ.get(DEBUG_ENV) == "1":
             raise
         # draccus wraps the config's own error in its "Couldn't instantiate class" line: report the root cause.
         while exc.__cause__ is not None or exc.__context__ is not None:
