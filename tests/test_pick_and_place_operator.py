@@ -41,6 +41,8 @@ def goal() -> dict[str, np.ndarray]:
         "place": np.array([0.45, 0.12, 0.02]),
         "entry": np.array([0.45, 0.12, 0.026]),
         "done": np.array(False),
+        "place_prior": np.array([0.45, 0.12, 0.02]),
+        "place_in_wrist": np.array([0.0, -0.4, 0.1]),  # below the image centre, 0.1 m deep
     }
 
 
@@ -219,6 +221,29 @@ def test_no_decision_reads_the_episode_clock(task: str) -> None:
     finally:
         robot.disconnect()
     assert {"grasp", "lift", "place", "release"} <= phases
+
+
+@pytest.mark.parametrize("style", ["bilateral", "vr"])
+def test_the_carry_heads_for_the_nominal_seat_until_the_wrist_camera_shows_the_seat(goal, style: str) -> None:
+    """A policy sees one frame: while the seat is out of the wrist camera's 4:3 image, the person carries the part
+    towards where the seat is in the nominal scene; once the image shows the seat, towards the seat itself."""
+    operator = (make_operator if style == "bilateral" else make_vr_operator)("fuse_clipping", seed=0)
+    operator.params.aim_noise_m = 0.0
+    moved = {**goal, "place": goal["place"] + np.array([0.012, -0.008, 0.0])}  # the rail moved off its nominal place
+    views = {
+        "behind the carry, far left": (np.array([-2.5, 0.3, 0.18]), goal["place_prior"]),
+        "past the image's top": (np.array([0.0, 0.95, 0.18]), goal["place_prior"]),
+        "behind the camera": (np.array([0.0, 0.0, -0.05]), goal["place_prior"]),
+        "wider than high, inside the 4:3 width": (np.array([-1.1, 0.05, 0.19]), moved["place"]),
+        "below the centre": (np.array([0.0, -0.4, 0.1]), moved["place"]),
+    }
+    for where, (in_wrist, heading) in views.items():
+        operator.reset()
+        operator.phase = "place"
+        obs = _input({**moved, "place_in_wrist": in_wrist}, gripper_pos=0.67)
+        target, _, _ = operator.plan(obs)
+        hand_offset = obs.tcp_pose[:3] - moved["part_bottom"]
+        assert target[:2] == pytest.approx(heading[:2] + hand_offset[:2], abs=1e-9), where
 
 
 def test_the_fan_person_slides_across_the_rib_until_the_prongs_drop_and_mounts_it() -> None:

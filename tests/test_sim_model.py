@@ -311,3 +311,24 @@ def test_a_garbage_collected_twin_frees_its_renderer_at_the_next_render_not_insi
     np.testing.assert_array_equal(before, keep.render("top"))
     after.close()
     keep.close()
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_the_wrist_view_coordinates_of_the_clip_plate_land_on_its_yellow_pixels(seed: int) -> None:
+    """`Ur5eTwin.view_coordinates` is where the renderer draws a point: the fuse rail's yellow clip plate, in view of
+    the wrist camera at home, shows within 3 pixels of its top face's centre projected into the 96 x 128 image."""
+    from wrench_act.sim.config_twin import TwinConfig
+    from wrench_act.sim.twin import Ur5eTwin
+
+    twin = Ur5eTwin(TwinConfig(task="fuse_clipping", image_height=96, image_width=128))
+    try:
+        twin.reset(seed)
+        image = twin.render("wrist").astype(int)
+        rows, cols = np.nonzero((image[..., 0] > 150) & (image[..., 1] > 100) & (image[..., 2] < 80))
+        right, up, depth_m = twin.view_coordinates("wrist", twin.goal()["entry"])
+    finally:
+        twin.close()
+    assert len(rows) > 50 and depth_m > 0.0
+    half_height_px = 96 / 2
+    assert np.median(cols) == pytest.approx(128 / 2 + right * half_height_px, abs=3.0)
+    assert np.median(rows) == pytest.approx(96 / 2 - up * half_height_px, abs=3.0)

@@ -33,6 +33,10 @@ ARM_JOINTS = (
 )
 ARM_ACTUATORS = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 CAMERAS = ("top", "side", "wrist")
+# The goal points a person locates by eye and can lose from view: `goal()` adds where each is in the wrist camera's
+# image, and where it is in the nominal scene (before the task's randomisation), what a person assumes while it is
+# out of view.
+VIEWED_GOALS = ("place",)
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 
 
@@ -92,6 +96,10 @@ class Ur5eTwin:
         phys = self.config.physics
         self._ft_noise_scale = np.array([phys.ft_noise_force_n] * 3 + [phys.ft_noise_torque_nm] * 3)
         self.task.bind(m)
+        nominal = mujoco.MjData(m)  # the model is not randomised yet: the scene as drawn in its file
+        mujoco.mj_resetDataKeyframe(m, nominal, self._home_key_id)
+        mujoco.mj_forward(m, nominal)
+        self._nominal_goal = self.task.goal(m, nominal)
 
     # ----------------------------------------------------------------------------------------------- episodes
     def reset(self, seed: int | None = None) -> None:
@@ -312,7 +320,25 @@ class Ur5eTwin:
         return self.task.is_success(self.model, self.data)
 
     def goal(self) -> dict[str, np.ndarray]:
-        return self.task.goal(self.model, self.data)
+        """The task's goal points (m, base frame); for each of `VIEWED_GOALS` the task has, also `<name>_prior`, its
+        position in the nominal scene, and `<name>_in_wrist`, where the wrist camera sees it (`view_coordinates`)."""
+        goal = self.task.goal(self.model, self.data)
+        for name in VIEWED_GOALS:
+            if name in goal:
+                goal[f"{name}_prior"] = self._nominal_goal[name].copy()
+                goal[f"{name}_in_wrist"] = self.view_coordinates("wrist", goal[name])
+        return goal
+
+    def view_coordinates(self, camera: str, point_m: np.ndarray) -> np.ndarray:
+        """Where a base-frame point appears in a camera's image: (right, up) in units of half the image height
+        (+-1 at its top and bottom edges; the side edges are at +-width/height), and its depth along the view axis
+        (m; negative behind the camera)."""
+        camera_id = self.model.camera(camera).id
+        rotation = self.data.cam_xmat[camera_id].reshape(3, 3)
+        in_camera = rotation.T @ (np.asarray(point_m, dtype=float) - self.data.cam_xpos[camera_id])
+        depth_m = -in_camera[2]  # a MuJoCo camera looks along its -z
+        half_height = np.tan(np.deg2rad(self.model.cam_fovy[camera_id]) / 2.0) * max(abs(depth_m), 1e-9)
+        return np.array([in_camera[0] / half_height, in_camera[1] / half_height, depth_m])
 
     def outcome(self) -> dict[str, float]:
         return self.task.outcome(self.model, self.data)

@@ -1,9 +1,11 @@
 """Scripted people picking a part and placing it with force: fuse clipping and fan insertion, both styles.
 
 What the person knows is what a camera policy can know: the part's and the place's positions judged from the
-image, each with an error at the scale of one wrist-camera pixel at 96 x 128 (as for the peg), the part as held
-in the hand, the finger closure, and the felt wrench and the arm's pose. Every decision is a rule on those, never
-on a timer, so that a policy seeing the same can predict the next action:
+wrist camera's image, each with an error at the scale of one pixel at 96 x 128 (as for the peg); the place only
+while it is in that image's view, since the policy sees one frame (it leaves the view at the pick and comes back
+part way along the carry; the part's foot is in view from the first frame), and before that where it is in the
+nominal scene; the part as held in the hand, the finger closure, and the felt wrench and the arm's pose. Every
+decision is a rule on those, never on a timer, so that a policy seeing the same can predict the next action:
 
 - come over the part along a funnel (the fingertips' height above the part top grows with the horizontal distance
   to it, up to the carry height), so that the open fingers stay clear of the part until they are above it; then
@@ -75,6 +77,10 @@ class PickPlaceParams:
     # How well the person judges a position from what they see (m, per axis, one sigma): one 96 x 128 wrist-camera
     # pixel spans 1.6 mm at the hover height.
     aim_noise_m: float = 0.001
+    # What the wrist camera's image shows: its width / height (the recipes' 128 x 96), less a margin at its edges
+    # (a fraction of the half height) where the object would be cut off.
+    view_aspect: float = 128.0 / 96.0
+    view_margin: float = 0.1
     # A slide across the fit on the entry, for a fit finer than the aim; None: the entry takes the aim's error.
     entry_search: RasterSearchParams | None = None
     entry_search_axis: int = 0  # the base-frame axis across the fit (0 = x)
@@ -109,6 +115,15 @@ class _PickPlacePhases(abc.ABC):
         self._part_aim: np.ndarray | None = None
         self._place_aim: np.ndarray | None = None
         self.slide_velocity = np.zeros(2)  # desired sliding velocity (m/s, base frame xy) while searching
+
+    def located(self, goal: dict[str, np.ndarray], name: str) -> np.ndarray:
+        """Where the person takes goal point `name` to be (m, base frame): where it is while the wrist camera's image
+        shows it (`Ur5eTwin.goal`'s `<name>_in_wrist`), else where it is in the nominal scene (`<name>_prior`)."""
+        p = self.params
+        right, up, depth_m = goal[f"{name}_in_wrist"]
+        inside = 1.0 - p.view_margin
+        in_view = depth_m > 0.0 and abs(up) <= inside and abs(right) <= p.view_aspect * inside
+        return goal[name] if in_view else goal[f"{name}_prior"]
 
     @abc.abstractmethod
     def touch_depth_m(self) -> float:
@@ -149,7 +164,7 @@ class _PickPlacePhases(abc.ABC):
             if tcp[2] > p.carry_height_m - 0.01:
                 self.phase = "place"
             return target, 1.0, "spring"
-        aim = g["place"][:2] + self._place_aim
+        aim = self.located(g, "place")[:2] + self._place_aim
         entry_z = g["entry"][2]
         over_aim = np.concatenate([aim + hand_offset[:2], [entry_z + hand_offset[2]]])
         dropped = bottom[2] < entry_z - p.entry_drop_m
