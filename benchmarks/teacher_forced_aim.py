@@ -26,6 +26,7 @@ from wrench_act.provenance import provenance, write_result  # noqa: E402
 FX = 0  # wrench.fx in the 7-D wrench action
 EE_X, EE_Y, EE_Z, EE_VX, GRIPPER_POS = 0, 1, 2, 6, 18  # in observation.state
 PLACE_X, PLACE_Y = 3, 4  # in twin.object_positions
+SETTINGS = ("episode_stride", "frame_stride", "min_height_m", "from_y_m", "before_seat_m")
 
 
 def fit(offset_m: np.ndarray, velocity_m_s: np.ndarray, fx_n: np.ndarray) -> dict[str, float]:
@@ -73,8 +74,7 @@ def main() -> None:
     report = {
         "run": str(args.run),
         "checkpoint": args.checkpoint,
-        "settings": {k: getattr(args, k) for k in ("episode_stride", "frame_stride", "min_height_m", "from_y_m",
-                                                      "before_seat_m")},  # fmt: skip
+        "settings": {k: getattr(args, k) for k in SETTINGS},
         "frames": len(frames),
         "seat_x_offset_std_mm": round(float(1e3 * offset.std()), 1),
         "recorded_fx_std_n": round(float(recorded[frames, FX].std()), 2),
