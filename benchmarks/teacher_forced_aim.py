@@ -23,9 +23,6 @@ from teacher_forced_press import predicted_first_actions  # noqa: E402
 
 from wrench_act.provenance import provenance, write_result  # noqa: E402
 
-FX = 0  # wrench.fx in the 7-D wrench action
-EE_X, EE_Y, EE_Z, EE_VX, GRIPPER_POS = 0, 1, 2, 6, 18  # in observation.state
-PLACE_X, PLACE_Y = 3, 4  # in twin.object_positions
 SETTINGS = ("episode_stride", "frame_stride", "min_height_m", "from_y_m", "before_seat_m")
 
 
@@ -56,31 +53,39 @@ def main() -> None:
     objects = np.stack(table["twin.object_positions"]).astype(float)
     recorded = np.stack(table["action"]).astype(float)
     episode_of = np.asarray(table["episode_index"])
+    column = {
+        key: {name: i for i, name in enumerate(dataset.meta.features[key]["names"])}
+        for key in ("action", "observation.state", "twin.object_positions")
+    }
+    fx = column["action"]["wrench.fx"]
+    ee_x, ee_y, ee_z = (column["observation.state"][f"ee.{axis}"] for axis in "xyz")
+    ee_vx, gripper_pos = column["observation.state"]["ee_vel.x"], column["observation.state"]["gripper.pos"]
+    place_x, place_y = column["twin.object_positions"]["place.x"], column["twin.object_positions"]["place.y"]
     frames: list[int] = []
     for episode in range(0, int(episode_of.max()) + 1, args.episode_stride):
         rows = np.flatnonzero(episode_of == episode)
-        seat_y = objects[rows[0], PLACE_Y]
+        seat_y = objects[rows[0], place_y]
         on_stretch = (
-            (state[rows, GRIPPER_POS] > 0.5)
-            & (state[rows, EE_Z] > args.min_height_m)
-            & (state[rows, EE_Y] > args.from_y_m)
-            & (state[rows, EE_Y] < seat_y - args.before_seat_m)
+            (state[rows, gripper_pos] > 0.5)
+            & (state[rows, ee_z] > args.min_height_m)
+            & (state[rows, ee_y] > args.from_y_m)
+            & (state[rows, ee_y] < seat_y - args.before_seat_m)
         )
         frames += rows[on_stretch][:: args.frame_stride].tolist()
     checkpoint = args.run / "train" / "checkpoints" / args.checkpoint / "pretrained_model"
     predicted = predicted_first_actions(checkpoint, dataset, frames)
-    offset = objects[frames, PLACE_X] - state[frames, EE_X]
-    velocity = state[frames, EE_VX]
+    offset = objects[frames, place_x] - state[frames, ee_x]
+    velocity = state[frames, ee_vx]
     report = {
         "run": str(args.run),
         "checkpoint": args.checkpoint,
         "settings": {k: getattr(args, k) for k in SETTINGS},
         "frames": len(frames),
         "seat_x_offset_std_mm": round(float(1e3 * offset.std()), 1),
-        "recorded_fx_std_n": round(float(recorded[frames, FX].std()), 2),
-        "fx_rms_error_n": round(float(np.sqrt(np.mean((predicted[:, FX] - recorded[frames, FX]) ** 2))), 2),
-        "recorded_fit": fit(offset, velocity, recorded[frames, FX]),
-        "predicted_fit": fit(offset, velocity, predicted[:, FX]),
+        "recorded_fx_std_n": round(float(recorded[frames, fx].std()), 2),
+        "fx_rms_error_n": round(float(np.sqrt(np.mean((predicted[:, fx] - recorded[frames, fx]) ** 2))), 2),
+        "recorded_fit": fit(offset, velocity, recorded[frames, fx]),
+        "predicted_fit": fit(offset, velocity, predicted[:, fx]),
     }
     write_result(args.json.with_suffix(".json"), report, started)
     print(json.dumps(report, indent=1))
