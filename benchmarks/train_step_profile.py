@@ -10,7 +10,15 @@ Run, for example:
     .venv/bin/python benchmarks/train_step_profile.py --root outputs/demo/dataset \\
         --config configs/train_wrench_act_cpu_smoke.json --batch-size 8 --num-workers 2 --torch-threads 2
 Options: `--cameras top wrist` (the policy's image inputs; the others are not decoded), `--set dim_model=256
-n_encoder_layers=2` (policy config fields), `--return-uint8`, `--json` to append the result as one line to a file.
+n_encoder_layers=2` (policy config fields), `--return-uint8`, `--json` to append the result as one line to a file
+(with its commit, command line and machine).
+
+Speed levers (issue 24 §4), each off by default so that the eager fp32 step stays the baseline:
+`--amp bf16` (the forward under `torch.autocast("cpu", bfloat16)`, as lerobot-train does with
+`--policy.use_amp=true`), `--channels-last` (the vision backbone's weights in NHWC), `--optimizer adamw_fused`
+(one fused AdamW kernel instead of torch's per-parameter loop, its CPU default) and `--compile` (torch.compile of
+the policy's model). `--seed` fixes the weights' initialisation and the sampler, and each step's loss is kept in
+`losses`, so that two runs with different levers can be compared step for step.
 """
 
 import argparse
@@ -24,6 +32,7 @@ import torch
 
 import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 from wrench_act.features import CAMERA_NAMES
+from wrench_act.provenance import provenance
 
 
 def build_policy_config(config_path: Path, overrides: list[str], cameras: list[str]):
@@ -50,16 +59,32 @@ def main() -> None:
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--num-workers", type=int, default=2)
     p.add_argument("--torch-threads", type=int, default=2)
-    p.add_argument("--cameras", nargs="*", default=list(CAMERA_NAMES), choices=list(CAMERA_NAMES),
-                   help="the cameras the policy sees (none: state only, with --set use_oracle_state=true)")
+    p.add_argument(
+        "--cameras",
+        nargs="*",
+        default=list(CAMERA_NAMES),
+        choices=list(CAMERA_NAMES),
+        help="the cameras the policy sees (none: state only, with --set use_oracle_state=true)",
+    )
     p.add_argument("--return-uint8", action="store_true", help="LeRobot's dataset.return_uint8 (uint8 frames)")
     p.add_argument("--set", nargs="*", default=[], metavar="FIELD=JSON", help="policy config overrides")
     p.add_argument("--video-backend", default="pyav")
     p.add_argument("--steps", type=int, default=20)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("--json", type=Path, default=None, help="append the result as a JSON line to this file")
+    p.add_argument("--amp", choices=("none", "bf16"), default="none", help="autocast of the forward pass")
+    p.add_argument("--channels-last", action="store_true", help="the vision backbone's weights in NHWC")
+    p.add_argument(
+        "--optimizer",
+        choices=("adamw", "adamw_foreach", "adamw_fused"),
+        default="adamw",
+        help="torch's AdamW implementation: its CPU default (a loop over parameters), foreach, fused",
+    )
+    p.add_argument("--compile", action="store_true", help="torch.compile the policy's model (inductor)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the weights' initialisation and of the sampler")
     args = p.parse_args()
     torch.set_num_threads(args.torch_threads)
+    torch.manual_seed(args.seed)
 
     from lerobot.datasets import EpisodeAwareSampler, LeRobotDataset, LeRobotDatasetMetadata
     from lerobot.datasets.factory import resolve_delta_timestamps
@@ -69,18 +94,43 @@ def main() -> None:
     cfg = build_policy_config(args.config, args.set, cameras)
     meta = LeRobotDatasetMetadata(args.repo_id, root=args.root)
     delta_timestamps = resolve_delta_timestamps(cfg, meta)
-    dataset = LeRobotDataset(args.repo_id, root=args.root, delta_timestamps=delta_timestamps,
-                             video_backend=args.video_backend, return_uint8=args.return_uint8)
+    dataset = LeRobotDataset(
+        args.repo_id,
+        root=args.root,
+        delta_timestamps=delta_timestamps,
+        video_backend=args.video_backend,
+        return_uint8=args.return_uint8,
+    )
     policy = make_policy(cfg, ds_meta=dataset.meta)
+    if args.channels_last and hasattr(policy.model, "backbone"):
+        policy.model.backbone.to(memory_format=torch.channels_last)
+    if args.compile:
+        policy.model = torch.compile(policy.model)
     preprocessor, _ = make_pre_post_processors(cfg, dataset_stats=dataset.meta.stats)
-    optimizer = torch.optim.AdamW(policy.get_optim_params(), lr=cfg.optimizer_lr,
-                                  weight_decay=cfg.optimizer_weight_decay)
-    sampler = EpisodeAwareSampler(dataset.meta.episodes["dataset_from_index"],
-                                  dataset.meta.episodes["dataset_to_index"], shuffle=True, seed=0)
-    loader = torch.utils.data.DataLoader(dataset, batch_size=args.batch_size, sampler=sampler,
-                                         num_workers=args.num_workers, drop_last=True,
-                                         persistent_workers=args.num_workers > 0)
+    implementation = {"adamw": {"foreach": False}, "adamw_foreach": {"foreach": True}, "adamw_fused": {"fused": True}}
+    optimizer = torch.optim.AdamW(
+        policy.get_optim_params(),
+        lr=cfg.optimizer_lr,
+        weight_decay=cfg.optimizer_weight_decay,
+        **implementation[args.optimizer],
+    )
+    sampler = EpisodeAwareSampler(
+        dataset.meta.episodes["dataset_from_index"],
+        dataset.meta.episodes["dataset_to_index"],
+        shuffle=True,
+        seed=args.seed,
+    )
+    loader = torch.utils.data.DataLoader(
+        dataset,
+        batch_size=args.batch_size,
+        sampler=sampler,
+        num_workers=args.num_workers,
+        drop_last=True,
+        persistent_workers=args.num_workers > 0,
+    )
     parts: dict[str, list[float]] = {k: [] for k in ("data", "preprocess", "forward", "backward", "optimizer")}
+    losses: list[float] = []
+    autocast = torch.autocast("cpu", dtype=torch.bfloat16, enabled=args.amp == "bf16")
     policy.train()
     iterator = iter(loader)
     for step in range(args.warmup + args.steps):
@@ -96,7 +146,8 @@ def main() -> None:
         t1 = time.perf_counter()
         batch = preprocessor(batch)
         t2 = time.perf_counter()
-        loss, _ = policy.forward(batch)
+        with autocast:
+            loss, _ = policy.forward(batch)
         t3 = time.perf_counter()
         loss.backward()
         t4 = time.perf_counter()
@@ -104,6 +155,7 @@ def main() -> None:
         optimizer.step()
         optimizer.zero_grad()
         t5 = time.perf_counter()
+        losses.append(round(float(loss.detach()), 5))
         if step >= args.warmup:
             for key, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4), strict=True):
                 parts[key].append(dt)
@@ -121,12 +173,19 @@ def main() -> None:
         "num_workers": args.num_workers,
         "torch_threads": args.torch_threads,
         "overrides": args.set,
+        "amp": args.amp,
+        "channels_last": args.channels_last,
+        "optimizer": args.optimizer,
+        "compile": args.compile,
+        "seed": args.seed,
         "params_m": round(sum(p.numel() for p in policy.parameters()) / 1e6, 2),
         "median_s": {k: round(v, 4) for k, v in medians.items()},
         "step_s": round(step_s, 4),
         "samples_per_s": round(args.batch_size / step_s, 2),
+        "losses": losses,
     }
-    print(json.dumps(result))
+    print(json.dumps({k: v for k, v in result.items() if k != "losses"}))
+    result |= provenance()
     if args.json is not None:
         with args.json.open("a") as f:
             f.write(json.dumps(result) + "\n")

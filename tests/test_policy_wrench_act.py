@@ -18,6 +18,8 @@ import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 from tests.cli import run_cli
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
 from wrench_act.policies.wrench_act import WrenchACTConfig, make_wrench_act_features
+from wrench_act.policies.wrench_act.fused_adamw import FusedAdamWConfig
+from wrench_act.policies.wrench_act.mixed_precision import cpu_has_native_bf16
 from wrench_act.policies.wrench_act.modeling_wrench_act import WrenchACTPolicy
 
 REPO = Path(__file__).resolve().parents[1]
@@ -322,6 +324,48 @@ def test_local_backbone_weights_file_initialises_the_backbone_offline(tmp_path: 
         WrenchACTPolicy(_config(pretrained_backbone_weights_path=str(weights), **SMALL))
 
 
+def test_training_preset_is_acts_adamw_run_by_torchs_fused_kernel() -> None:
+    preset, act = _config().get_optimizer_preset(), ACTConfig(device="cpu").get_optimizer_preset()
+    assert preset.type == "adamw_fused"
+    fields = ("lr", "betas", "eps", "weight_decay", "grad_clip_norm")
+    assert [getattr(preset, f) for f in fields] == [getattr(act, f) for f in fields]
+    parameter = [torch.nn.Parameter(torch.zeros(3))]
+    assert preset.build(parameter).defaults["fused"] is True
+    assert _config(optimizer_fused=False).get_optimizer_preset().build(parameter).defaults["fused"] is False
+
+
+def test_fused_adamw_takes_the_same_steps_as_torchs_default_adamw() -> None:
+    generator = torch.Generator().manual_seed(0)
+    start = [torch.randn(64, 32, generator=generator), torch.randn(32, generator=generator)]
+    grads = [[torch.randn(p.shape, generator=generator) for p in start] for _ in range(20)]
+
+    def trained(fused: bool) -> list[torch.Tensor]:
+        params = [torch.nn.Parameter(p.clone()) for p in start]
+        optimizer = FusedAdamWConfig(lr=1e-3, weight_decay=1e-2, fused=fused).build(params)
+        for step_grads in grads:
+            for param, grad in zip(params, step_grads, strict=True):
+                param.grad = grad.clone()
+            optimizer.step()
+        return [p.detach() for p in params]
+
+    fused, default = trained(True), trained(False)
+    for a, b, p0 in zip(fused, default, start, strict=True):
+        assert (a - p0).abs().max() > 1e-3  # both moved: 20 steps of lr 1e-3
+        torch.testing.assert_close(a, b, rtol=0.0, atol=1e-6)
+
+
+def test_bf16_autocast_is_switched_off_on_a_cpu_without_bf16_instructions(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    monkeypatch.setattr(torch.cpu, "_is_avx512_bf16_supported", lambda: False)
+    monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: False)
+    assert _config(use_amp=True).use_amp is False
+    assert "no bf16 instructions" in caplog.text
+    monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: True)
+    assert _config(use_amp=True).use_amp is True
+    assert _config(use_amp=False).use_amp is False
+
+
 def test_training_config_files_parse_to_the_documented_settings() -> None:
     from lerobot.configs.train import TrainPipelineConfig
 
@@ -353,6 +397,8 @@ def test_training_config_files_parse_to_the_documented_settings() -> None:
     assert (cpu.policy.dim_model, cpu.policy.dim_feedforward) == (256, 1024)
     assert (cpu.policy.n_encoder_layers, cpu.policy.n_vae_encoder_layers, cpu.policy.n_decoder_layers) == (2, 2, 1)
     assert (cpu.policy.chunk_size, cpu.policy.n_action_steps) == (50, 10)
+    assert json.loads(CPU_CONFIG.read_text())["policy"]["use_amp"] is True  # bf16 where the CPU has it
+    assert cpu.policy.use_amp is cpu_has_native_bf16()
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -430,7 +476,9 @@ def test_train_from_config_file_works(tiny_dataset: Path, tmp_path: Path) -> Non
 
 
 @pytest.mark.slow
-def test_cpu_recipe_trains_from_its_config_file_on_the_wrist_camera_alone(tiny_dataset: Path, tmp_path: Path) -> None:
+def test_cpu_recipe_trains_from_its_config_file_on_the_wrist_camera_alone_and_resumes(
+    tiny_dataset: Path, tmp_path: Path
+) -> None:
     out = tmp_path / "out"
     proc = run_cli(
         "lerobot-train",
@@ -448,6 +496,22 @@ def test_cpu_recipe_trains_from_its_config_file_on_the_wrist_camera_alone(tiny_d
     config = json.loads((ckpt / "config.json").read_text())
     assert sorted(config["input_features"]) == ["observation.images.wrist", "observation.state"]
     assert config["dim_model"] == 256 and config["n_action_steps"] == 10
+    assert config["use_amp"] is cpu_has_native_bf16()
+    train_config = json.loads((ckpt / "train_config.json").read_text())
+    assert (train_config["optimizer"]["type"], train_config["optimizer"]["fused"]) == ("adamw_fused", True)
+
+    # The saved train config names our optimizer type: resuming parses it and loads the fused optimizer's state.
+    proc = run_cli(
+        "lerobot-train",
+        f"--config_path={ckpt / 'train_config.json'}",
+        "--resume=true",
+        "--steps=3",
+        "--save_freq=3",
+        timeout_s=300,
+    )
+    _assert_clean(proc)
+    resumed = _assert_checkpoint(out, 3, "wrench_act")
+    assert json.loads((resumed / "train_config.json").read_text())["optimizer"]["type"] == "adamw_fused"
 
 
 @pytest.mark.slow

@@ -16,6 +16,8 @@ from lerobot.policies.act.configuration_act import ACTConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_IMAGES, OBS_STATE
 
 from wrench_act.features import CAMERA_NAMES, STATE_NAMES, WRENCH_ACTION_NAMES
+from wrench_act.policies.wrench_act.fused_adamw import FusedAdamWConfig
+from wrench_act.policies.wrench_act.mixed_precision import cpu_has_native_bf16
 from wrench_act.policies.wrench_act.step_schedule import max_chunk_index
 
 logger = logging.getLogger(__name__)
@@ -84,6 +86,11 @@ class WrenchACTConfig(ACTConfig):
             policy then sees only those, and training does not decode the others.
         check_feature_layout: Verify that the dataset has exactly that layout; set false to train stock ACT
             hyper-parameters on another layout.
+        use_amp (LeRobot's): bf16 autocast in lerobot-train and lerobot-eval. On a CPU it is switched off, with
+            a warning, where the CPU has no bf16 instructions (`mixed_precision`), as LeRobot switches it off
+            where a device has no AMP.
+        optimizer_fused: Train with ACT's AdamW preset run by torch's fused kernel (`fused_adamw`), the same
+            update in one pass per tensor; false gives torch's default AdamW for the device.
     """
 
     # Input / output structure: 1 s chunks at 50 Hz, re-inferred every control step.
@@ -118,11 +125,18 @@ class WrenchACTConfig(ACTConfig):
     # task's object positions from the simulator, `wrench-act-generate --oracle_state`) as an input. Off, a
     # dataset's environment state is ignored: the default policy sees only what the real robot has.
     use_oracle_state: bool = False
+    optimizer_fused: bool = True
 
     def __post_init__(self) -> None:
         # ACTConfig's own checks first (ResNet backbone, n_action_steps <= chunk_size, temporal ensembling,
         # n_obs_steps == 1) and, through it, PreTrainedConfig's device / AMP resolution.
         super().__post_init__()
+        if self.use_amp and str(self.device).startswith("cpu") and not cpu_has_native_bf16():
+            logger.warning(
+                "use_amp (bf16 autocast) is off: this CPU has no bf16 instructions (AVX512-BF16 or AMX), and "
+                "emulated bf16 is many times slower than float32 here."
+            )
+            self.use_amp = False
 
         for name in ("chunk_size", "n_action_steps", "control_fps", "dim_model", "n_heads", "latent_dim"):
             value = getattr(self, name)
@@ -170,6 +184,12 @@ class WrenchACTConfig(ACTConfig):
                 f"`inference_hz`={hz} with `inference_latency_s`={self.inference_latency_s} executes up to {needed} "
                 f"actions of a chunk, more than `chunk_size` ({self.chunk_size})."
             )
+
+    def get_optimizer_preset(self) -> FusedAdamWConfig:
+        """ACT's AdamW preset (lr, weight decay; ACT's parameter groups give the backbone its own lr)."""
+        return FusedAdamWConfig(
+            lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay, fused=self.optimizer_fused
+        )
 
     @property
     def query_hz(self) -> float:
