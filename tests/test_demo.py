@@ -47,6 +47,11 @@ def test_demo_trains_evaluates_and_reports_and_never_reuses_a_policy_of_other_st
     train_cfg = json.loads((checkpoint / "train_config.json").read_text())
     assert train_cfg["policy"]["pretrained_backbone_weights_path"] == str(out / "backbone" / "wrist.safetensors")
     assert "observation.environment_state" not in train_cfg["policy"]["input_features"]
+    # Trained with bf16 autocast where the CPU has bf16 instructions; evaluated in float32, as the robot runs it.
+    from wrench_act.policies.wrench_act.mixed_precision import cpu_has_native_bf16
+
+    assert train_cfg["policy"]["use_amp"] is cpu_has_native_bf16()
+    assert "'use_amp': False" in (out / "eval.log").read_text()
     # What was measured, and how, in one file: the recipe, the seeds, the outcome and where the code came from.
     result = json.loads((out / "result.json").read_text())
     assert (result["task"], result["policy"], result["action_space"]) == ("peg_insertion", "BW", "wrench")

@@ -373,7 +373,11 @@ def evaluate_policy(
     """Stock `lerobot-eval` of `checkpoint` on `wrench_act_sim` at 50 Hz on the scenes `seed` .. `seed + episodes
     - 1`, `batch_size` at a time (LeRobot's async vector env, one process each); returns the env's episode log
     (`<eval_dir>/episodes.jsonl`: seed, success, p99 contact force per episode), one record per scene. With
-    `step_log`, every step goes to `<eval_dir>/steps.jsonl` too."""
+    `step_log`, every step goes to `<eval_dir>/steps.jsonl` too.
+
+    On a CPU the policy runs in float32 whatever precision it was trained in (`use_amp`): LeRobot's robot-side
+    inference (`lerobot-record`, `lerobot-rollout`) autocasts on CUDA only, and the twin is evaluated as the robot
+    runs the policy."""
     episode_log, steps = eval_dir / "episodes.jsonl", eval_dir / "steps.jsonl"
     episode_log.unlink(missing_ok=True)
     steps.unlink(missing_ok=True)
@@ -382,6 +386,7 @@ def evaluate_policy(
             str(BIN / "lerobot-eval"),
             f"--policy.path={checkpoint}",
             f"--policy.device={device}",
+            *(["--policy.use_amp=false"] if device == "cpu" else []),
             *policy_arguments,
             "--env.type=wrench_act_sim",
             f"--env.task={task}",

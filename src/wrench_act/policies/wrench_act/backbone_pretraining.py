@@ -264,7 +264,7 @@ def _pretrain(frames: LocalisationFrames, cfg: BackbonePretrainingConfig) -> tup
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     model = _resnet(cfg.vision_backbone, frames.targets.shape[1])
-    optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     schedule = torch.optim.lr_scheduler.LambdaLR(
         optimizer, lambda step: 0.5 * (1 + math.cos(math.pi * min(step, cfg.steps) / cfg.steps))
     )
