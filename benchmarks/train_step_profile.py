@@ -11,7 +11,7 @@ Run, for example:
         --config configs/train_wrench_act_cpu_smoke.json --batch-size 8 --num-workers 2 --torch-threads 2
 Options: `--cameras top wrist` (the policy's image inputs; the others are not decoded), `--set dim_model=256
 n_encoder_layers=2` (policy config fields), `--return-uint8`, `--json` to append the result as one line to a file
-(with its commit, command line and machine).
+(with its commit, command line and machine), `--out` to write it as one result file.
 
 Speed levers (issue 24 §4), each off by default so that the eager fp32 step stays the baseline:
 `--amp bf16` (the forward under `torch.autocast("cpu", bfloat16)`, as lerobot-train does with
@@ -23,6 +23,7 @@ the policy's model). `--seed` fixes the weights' initialisation and the sampler,
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import time
@@ -32,7 +33,7 @@ import torch
 
 import wrench_act.plugin  # noqa: F401  (registers the LeRobot types)
 from wrench_act.features import CAMERA_NAMES
-from wrench_act.provenance import provenance
+from wrench_act.provenance import provenance, write_result
 
 
 def build_policy_config(config_path: Path, overrides: list[str], cameras: list[str]):
@@ -72,6 +73,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=20)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("--json", type=Path, default=None, help="append the result as a JSON line to this file")
+    p.add_argument("--out", type=Path, default=None, help="write the result as one JSON result file")
     p.add_argument("--amp", choices=("none", "bf16"), default="none", help="autocast of the forward pass")
     p.add_argument("--channels-last", action="store_true", help="the vision backbone's weights in NHWC")
     p.add_argument(
@@ -183,8 +185,12 @@ def main() -> None:
         "step_s": round(step_s, 4),
         "samples_per_s": round(args.batch_size / step_s, 2),
         "losses": losses,
+        # CPU dispatch held back (e.g. to AVX2, to stand for a CPU without bf16 instructions), where it was.
+        "environment": {k: os.environ[k] for k in ("ONEDNN_MAX_CPU_ISA", "ATEN_CPU_CAPABILITY") if k in os.environ},
     }
     print(json.dumps({k: v for k, v in result.items() if k != "losses"}))
+    if args.out is not None:
+        write_result(args.out, result)
     result |= provenance()
     if args.json is not None:
         with args.json.open("a") as f:
