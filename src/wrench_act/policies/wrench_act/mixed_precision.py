@@ -2,7 +2,7 @@
 
 Autocast to bfloat16 runs the convolutions and matrix products in bf16 through oneDNN. A CPU with bf16 dot
 products in hardware (AVX512-BF16, AMX) trains the CPU recipe's step about 1.3x faster; one without them emulates
-bf16 and took 12x longer in the same step (`benchmarks/train_step_profile.py`, docs/performance.md).
+bf16 and took 13x longer in the same step (`benchmarks/train_step_profile.py`, docs/performance.md).
 """
 
 import torch
