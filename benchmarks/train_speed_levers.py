@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PROFILE = ROOT / "benchmarks" / "train_step_profile.py"
 EAGER = "eager fp32, torch's default AdamW"
 NOISE = "eager fp32, another seed"
+BATCH_SIZE = 8  # the CPU recipe's
 # Each lever's train_step_profile.py flags, on top of the CPU recipe's shape (batch 8, wrist camera, 1 worker).
 LEVERS: dict[str, list[str]] = {
     EAGER: ["--optimizer", "adamw"],
@@ -64,7 +65,7 @@ def main() -> None:
                     "--config",
                     str(args.config),
                     "--batch-size",
-                    "8",
+                    str(BATCH_SIZE),
                     "--num-workers",
                     "1",
                     "--torch-threads",
@@ -94,7 +95,7 @@ def main() -> None:
             "flags": LEVERS[name],
             "step_s_median": round(step_s, 4),
             "step_s_per_round": [r["step_s"] for r in lever_runs],
-            "samples_per_s": round(8 / step_s, 2),
+            "samples_per_s": round(BATCH_SIZE / step_s, 2),
             "speed_up_vs_eager": round(eager_step / step_s, 2),
             "part_s_median": {
                 part: round(statistics.median(r["median_s"][part] for r in lever_runs), 4)
